@@ -98,7 +98,7 @@ def diagonal_dissipation(alpha, mu):
     """
     a, m = _alpha(alpha, mu)
     c = np.cos(a)
-    if np.any(c <= 0):
+    if np.any(c <= 1e-12):
         raise TheoryDomainError("alpha = pi/2 (a vertical band) has unbounded dissipation")
     return _out(m / (c * (np.sin(a) - m * c)))
 

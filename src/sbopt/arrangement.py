@@ -1,0 +1,308 @@
+"""Planar arrangement of band polylines and the box: nodes, noded edges, faces.
+
+The arrangement is built robustly (conventions, "Numerical robustness of the
+geometry"): every vertex is snapped to the walls and to its neighbours within a
+tolerance relative to the box size; crossings are computed once and clustered with
+the same tolerance; the noded edges then share bit-identical end points, so that
+``shapely.polygonize`` returns faces whose edges can be matched exactly.
+
+Shapely is used for what it does better than hand-written code: the spatial index
+(``STRtree``) that finds candidate crossings and ``polygonize`` that turns noded
+linework into faces (with holes where a closed band floats in the box).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Polygon
+from shapely.geometry.polygon import orient
+
+from sbopt.errors import InputError
+from sbopt.scene import Box
+
+__all__ = ["ConfigurationError", "Arrangement", "build_arrangement", "DEFAULT_TOL"]
+
+#: Default snapping tolerance, relative to the box diagonal.
+DEFAULT_TOL = 1e-9
+
+
+class ConfigurationError(InputError):
+    """An invalid band layout; the message says which band, where and why."""
+
+
+@dataclass(frozen=True)
+class Arrangement:
+    """Result of :func:`build_arrangement`.
+
+    Attributes
+    ----------
+    nodes : (n, 2) array of node coordinates (exact representatives).
+    band_edges : list of (i, j, bands) noded band edges (node ids, set of band ids).
+    wall_edges : list of (i, j, wall).
+    faces : list of shapely Polygons (oriented counter-clockwise).
+    band_faces : list of (left_face, right_face) for each band edge i -> j.
+    wall_faces : list of the face of each wall edge.
+    """
+
+    nodes: np.ndarray
+    band_edges: tuple
+    wall_edges: tuple
+    faces: tuple
+    band_faces: tuple
+    wall_faces: tuple
+
+
+class _Clusters:
+    """Union-find of points within ``tol`` (grid hashing), with a preferred representative."""
+
+    def __init__(self, tol: float):
+        self.tol = tol
+        self.pts: list[np.ndarray] = []
+        self.rank: list[int] = []  # preference: 2 corner, 1 wall, 0 interior
+        self.parent: list[int] = []
+        self.grid: dict[tuple[int, int], list[int]] = {}
+
+    def find(self, i: int) -> int:
+        while self.parent[i] != i:
+            self.parent[i] = self.parent[self.parent[i]]
+            i = self.parent[i]
+        return i
+
+    def add(self, p: np.ndarray, pref: int) -> int:
+        i = len(self.pts)
+        self.pts.append(np.asarray(p, float))
+        self.rank.append(pref)
+        self.parent.append(i)
+        key = (int(np.floor(p[0] / self.tol)), int(np.floor(p[1] / self.tol)))
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                for j in self.grid.get((key[0] + dx, key[1] + dy), ()):
+                    if np.max(np.abs(self.pts[j] - p)) <= self.tol:
+                        self._union(i, j)
+        self.grid.setdefault(key, []).append(i)
+        return i
+
+    def _union(self, i: int, j: int) -> None:
+        ri, rj = self.find(i), self.find(j)
+        if ri == rj:
+            return
+        if (self.rank[rj], -rj) > (self.rank[ri], -ri):
+            ri, rj = rj, ri
+        self.parent[rj] = ri
+
+
+def _snap_to_walls(p: np.ndarray, box: Box, tol: float) -> tuple[np.ndarray, int]:
+    q = p.copy()
+    on = 0
+    for axis, hi in ((0, box.width), (1, box.height)):
+        for v in (0.0, hi):
+            if abs(q[axis] - v) <= tol:
+                q[axis] = v
+                on += 1
+    return q, min(on, 2)
+
+
+def _walls_of(p: np.ndarray, box: Box) -> list[str]:
+    out = []
+    if p[1] == 0.0:
+        out.append("bottom")
+    if p[0] == box.width:
+        out.append("right")
+    if p[1] == box.height:
+        out.append("top")
+    if p[0] == 0.0:
+        out.append("left")
+    return out
+
+
+def _crossings(segs: np.ndarray, tol: float) -> list[tuple[int, int, np.ndarray]]:
+    """Intersection points of all pairs of segments (crossings and touches)."""
+    lines = shapely.linestrings(segs)
+    tree = shapely.STRtree(lines)
+    pairs = tree.query(lines, predicate="dwithin", distance=tol)
+    i, j = pairs
+    keep = i < j
+    i, j = i[keep], j[keep]
+    out = []
+    p, r = segs[i, 0], segs[i, 1] - segs[i, 0]
+    q, s = segs[j, 0], segs[j, 1] - segs[j, 0]
+    cross = r[:, 0] * s[:, 1] - r[:, 1] * s[:, 0]
+    lr = np.hypot(r[:, 0], r[:, 1])
+    ls = np.hypot(s[:, 0], s[:, 1])
+    qp = q - p
+    for k in range(len(i)):
+        if abs(cross[k]) <= 1e-12 * lr[k] * ls[k]:
+            # parallel: collinear overlap is an error, touching end points are nodes anyway
+            dist = abs(qp[k, 0] * r[k, 1] - qp[k, 1] * r[k, 0]) / lr[k]
+            if dist <= tol:
+                t0 = np.dot(qp[k], r[k]) / lr[k] ** 2
+                t1 = np.dot(qp[k] + s[k], r[k]) / lr[k] ** 2
+                lo, hi = max(min(t0, t1), 0.0), min(max(t0, t1), 1.0)
+                if (hi - lo) * lr[k] > tol:
+                    raise ConfigurationError(
+                        f"segments {i[k]} and {j[k]} overlap along a length "
+                        f"(repeated or collinear overlapping segments at {tuple(np.round(p[k] + lo * r[k], 12))})"
+                    )
+            continue
+        t = (qp[k, 0] * s[k, 1] - qp[k, 1] * s[k, 0]) / cross[k]
+        u = (qp[k, 0] * r[k, 1] - qp[k, 1] * r[k, 0]) / cross[k]
+        et, eu = tol / lr[k], tol / ls[k]
+        if -et <= t <= 1 + et and -eu <= u <= 1 + eu:
+            out.append((int(i[k]), int(j[k]), p[k] + np.clip(t, 0, 1) * r[k]))
+    return out
+
+
+def build_arrangement(box: Box, bands, tol: float = DEFAULT_TOL) -> Arrangement:
+    """Node the bands, validate them, and cut the box into faces.
+
+    Parameters
+    ----------
+    box : Box
+    bands : sequence of polylines, each a sequence of ``(x, y)`` points.
+    tol : float
+        Snapping tolerance relative to the box diagonal.
+
+    Raises
+    ------
+    ConfigurationError
+        A vertex outside the box, a band that ends inside the box or on a wall
+        without reflecting, a zero-length, repeated or overlapping segment, a segment
+        along a wall, or a band that separates nothing.
+    """
+    atol = tol * box.size
+    if len(bands) == 0:
+        raise ConfigurationError("bands: a layout needs at least one band")
+    cl = _Clusters(atol)
+    seg_vertices: list[tuple[int, int, int]] = []  # (cluster a, cluster b, band)
+    for b, poly in enumerate(bands):
+        try:
+            arr = np.asarray(poly, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigurationError(f"band {b}: vertices must be [x, y] pairs of numbers") from None
+        if arr.ndim != 2 or arr.shape[1] != 2 or arr.shape[0] < 2:
+            raise ConfigurationError(f"band {b}: needs at least two [x, y] vertices, got {poly!r}")
+        if not np.all(np.isfinite(arr)):
+            raise ConfigurationError(f"band {b}: vertices must be finite numbers")
+        ids = []
+        for v, p in enumerate(arr):
+            if p[0] < -atol or p[0] > box.width + atol or p[1] < -atol or p[1] > box.height + atol:
+                raise ConfigurationError(
+                    f"band {b} vertex {v} ({p[0]:g}, {p[1]:g}) lies outside the box "
+                    f"[0, {box.width:g}] x [0, {box.height:g}]"
+                )
+            q, on = _snap_to_walls(p, box, atol)
+            ids.append(cl.add(q, on))
+        for v in range(len(ids) - 1):
+            seg_vertices.append((ids[v], ids[v + 1], b))
+    for c in ((0.0, 0.0), (box.width, 0.0), (box.width, box.height), (0.0, box.height)):
+        cl.add(np.array(c), 2)
+
+    def rep(i: int) -> np.ndarray:
+        return cl.pts[cl.find(i)]
+
+    segs, seg_band = [], []
+    seen: dict[frozenset, int] = {}
+    for a, c, b in seg_vertices:
+        ra, rc = cl.find(a), cl.find(c)
+        if ra == rc:
+            raise ConfigurationError(f"band {b}: a segment has zero length at {tuple(rep(a))}")
+        key = frozenset((ra, rc))
+        if key in seen:
+            raise ConfigurationError(f"band {b}: segment {tuple(rep(a))} -> {tuple(rep(c))} is repeated")
+        seen[key] = len(segs)
+        pa, pc = rep(a), rep(c)
+        common = set(_walls_of(pa, box)) & set(_walls_of(pc, box))
+        if common:
+            raise ConfigurationError(
+                f"band {b}: segment {tuple(pa)} -> {tuple(pc)} lies along the {common.pop()} wall"
+            )
+        segs.append((ra, rc))
+        seg_band.append(b)
+    seg_xy = np.array([[rep(a), rep(c)] for a, c in segs])
+
+    # crossings, clustered with the vertices
+    on_seg: list[list[int]] = [[a, c] for a, c in segs]
+    for i, j, p in _crossings(seg_xy, atol):
+        q, on = _snap_to_walls(p, box, atol)
+        k = cl.add(q, on)
+        on_seg[i].append(k)
+        on_seg[j].append(k)
+
+    # final node ids
+    roots = sorted({cl.find(i) for i in range(len(cl.pts))})
+    nid = {r: n for n, r in enumerate(roots)}
+    nodes = np.array([cl.pts[r] for r in roots])
+
+    edge_bands: dict[tuple[int, int], set[int]] = {}
+    for s, members in enumerate(on_seg):
+        a, c = nid[cl.find(members[0])], nid[cl.find(members[1])]
+        d = nodes[c] - nodes[a]
+        ids = {nid[cl.find(m)] for m in members}
+        order = sorted(ids, key=lambda n: float(np.dot(nodes[n] - nodes[a], d)))
+        for u, v in zip(order[:-1], order[1:]):
+            key = (min(u, v), max(u, v))
+            edge_bands.setdefault(key, set()).add(seg_band[s])
+
+    # validation of band ends
+    degree = np.zeros(len(nodes), int)
+    for u, v in edge_bands:
+        degree[u] += 1
+        degree[v] += 1
+    for n in np.flatnonzero(degree == 1):
+        walls = _walls_of(nodes[n], box)
+        where = f"({nodes[n][0]:g}, {nodes[n][1]:g})"
+        if len(walls) == 2:
+            continue
+        if walls:
+            raise ConfigurationError(f"a band ends on the {walls[0]} wall at {where} without reflecting")
+        raise ConfigurationError(f"a band ends inside the box at {where}")
+
+    # wall edges
+    wall_edges = []
+    for wall, axis, value, along in (
+        ("bottom", 1, 0.0, 0), ("right", 0, box.width, 1), ("top", 1, box.height, 0), ("left", 0, 0.0, 1)
+    ):
+        on = np.flatnonzero(nodes[:, axis] == value)
+        on = on[np.argsort(nodes[on, along])]
+        wall_edges += [(int(u), int(v), wall) for u, v in zip(on[:-1], on[1:])]
+
+    band_edges = tuple((u, v, frozenset(bs)) for (u, v), bs in sorted(edge_bands.items()))
+    lines = [LineString([nodes[u], nodes[v]]) for u, v, _ in band_edges]
+    lines += [LineString([nodes[u], nodes[v]]) for u, v, _ in wall_edges]
+    faces = [orient(f, 1.0) for f in shapely.get_parts(shapely.polygonize(lines))]
+    area = sum(f.area for f in faces)
+    if abs(area - box.volume) > 1e-9 * box.volume:
+        raise ConfigurationError(f"the arrangement does not tile the box (area {area:g} of {box.volume:g})")
+
+    lookup = {(float(x), float(y)): n for n, (x, y) in enumerate(nodes)}
+    left_of: dict[tuple[int, int], int] = {}
+    for fi, f in enumerate(faces):
+        for ring in [f.exterior, *f.interiors]:
+            cs = list(ring.coords)
+            for p0, p1 in zip(cs[:-1], cs[1:]):
+                left_of[(lookup[p0], lookup[p1])] = fi
+
+    band_faces = []
+    for u, v, bs in band_edges:
+        lf, rf = left_of.get((u, v)), left_of.get((v, u))
+        if lf is None or rf is None or lf == rf:
+            raise ConfigurationError(
+                f"band {min(bs)}: the segment {tuple(nodes[u])} -> {tuple(nodes[v])} "
+                "does not separate two domains"
+            )
+        band_faces.append((lf, rf))
+    wall_faces = []
+    for u, v, _ in wall_edges:
+        f = left_of.get((u, v), left_of.get((v, u)))
+        wall_faces.append(f)
+    return Arrangement(
+        nodes=nodes,
+        band_edges=band_edges,
+        wall_edges=tuple(wall_edges),
+        faces=tuple(faces),
+        band_faces=tuple(band_faces),
+        wall_faces=tuple(wall_faces),
+    )

@@ -1,0 +1,296 @@
+"""A band layout: its domains, band segments and wall contacts, as a networkx graph.
+
+A :class:`Configuration` is built from band polylines (:meth:`Configuration.from_bands`).
+Its :class:`Topology` (which domain touches which wall, which segment separates
+which domains) is the combinatorial part shared with the parametric families of the
+NLP; its geometry (segment normals, tangents, lengths, contact lengths) is numeric
+here and symbolic there.
+
+Conventions: a band segment ``k`` runs from point ``p`` to point ``q`` with unit
+tangent ``t = (q - p) / |q - p|`` and normal ``n = (-t_y, t_x)``; it separates the
+domain ``a`` on its right (``-n`` side) from the domain ``b`` on its left, so ``n``
+points from ``a`` to ``b``; the slip is ``dv = (v_b - v_a) . t``. Its angle ``alpha``
+is its angle to the x axis folded into ``[0, pi/2]``.
+
+Examples
+--------
+>>> from sbopt.scene import Box
+>>> c = Configuration.from_bands(Box(1.0, 1.0), [[(0, 0), (1, 1)], [(0, 1), (1, 0)]])
+>>> len(c.domains), len(c.segments)
+(4, 4)
+>>> sorted(w for d in c.domains for w in d.walls)
+['bottom', 'left', 'right', 'top']
+>>> c2 = Configuration.from_json(c.to_json())
+>>> c2.canonical_key() == c.canonical_key()
+True
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any, Mapping, Sequence
+
+import networkx as nx
+import numpy as np
+from shapely.geometry import Polygon
+
+from sbopt.arrangement import DEFAULT_TOL, ConfigurationError, build_arrangement
+from sbopt.scene import WALLS, Box
+
+__all__ = [
+    "ConfigurationError",
+    "Contact",
+    "Domain",
+    "Segment",
+    "Topology",
+    "Configuration",
+    "SCHEMA",
+]
+
+SCHEMA = "sbopt.configuration/1"
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A domain touching a wall along a length (contacts at a point do not count)."""
+
+    index: int
+    domain: int
+    wall: str
+    length: float
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A band segment of the arrangement, between domains ``a`` (right) and ``b`` (left)."""
+
+    index: int
+    p: tuple[float, float]
+    q: tuple[float, float]
+    a: int
+    b: int
+    bands: tuple[int, ...]
+
+    @property
+    def length(self) -> float:
+        return math.hypot(self.q[0] - self.p[0], self.q[1] - self.p[1])
+
+    @property
+    def tangent(self) -> tuple[float, float]:
+        L = self.length
+        return ((self.q[0] - self.p[0]) / L, (self.q[1] - self.p[1]) / L)
+
+    @property
+    def normal(self) -> tuple[float, float]:
+        t = self.tangent
+        return (-t[1], t[0])
+
+    @property
+    def alpha(self) -> float:
+        """Angle to the x axis in ``[0, pi/2]`` (either sign of slope)."""
+        t = self.tangent
+        return math.atan2(abs(t[1]), abs(t[0]))
+
+    @property
+    def slope_sign(self) -> int:
+        t = self.tangent
+        return 0 if t[0] * t[1] == 0 else (1 if t[0] * t[1] > 0 else -1)
+
+
+@dataclass(frozen=True)
+class Domain:
+    """A rigid domain: its polygon and its wall contacts (``{wall: length}``)."""
+
+    index: int
+    polygon: Polygon
+    contacts: tuple[tuple[str, float], ...]
+
+    @property
+    def area(self) -> float:
+        return float(self.polygon.area)
+
+    @property
+    def walls(self) -> tuple[str, ...]:
+        return tuple(w for w, _ in self.contacts)
+
+
+@dataclass(frozen=True)
+class Topology:
+    """The combinatorial layout: what the kinematics and statics equations need besides geometry.
+
+    ``contacts`` is a tuple of ``(domain, wall)`` and ``segments`` of ``(a, b)``.
+    """
+
+    n_domains: int
+    contacts: tuple[tuple[int, str], ...]
+    segments: tuple[tuple[int, int], ...]
+
+
+@dataclass(frozen=True)
+class Configuration:
+    """A validated band layout in a box. Build it with :meth:`from_bands`."""
+
+    box: Box
+    bands: tuple[tuple[tuple[float, float], ...], ...]
+    domains: tuple[Domain, ...]
+    segments: tuple[Segment, ...]
+    contacts: tuple[Contact, ...]
+    nodes: np.ndarray
+    tol: float = DEFAULT_TOL
+
+    # -- construction ---------------------------------------------------------------
+    @classmethod
+    def from_bands(cls, box: Box, bands: Sequence[Sequence[Sequence[float]]], tol: float = DEFAULT_TOL) -> "Configuration":
+        """Build the arrangement of ``bands`` (polylines of ``(x, y)``) in ``box``.
+
+        Raises :class:`ConfigurationError` for an invalid layout (see
+        :func:`sbopt.arrangement.build_arrangement`).
+        """
+        if not isinstance(box, Box):
+            raise ConfigurationError("box must be a sbopt.scene.Box")
+        if not isinstance(bands, (list, tuple)):
+            raise ConfigurationError("bands must be a list of polylines [[x, y], ...]")
+        arr = build_arrangement(box, bands, tol)
+        nodes = arr.nodes
+        contacts_by_face: dict[int, dict[str, float]] = {}
+        for (u, v, wall), f in zip(arr.wall_edges, arr.wall_faces):
+            length = float(np.hypot(*(nodes[v] - nodes[u])))
+            d = contacts_by_face.setdefault(f, {})
+            d[wall] = d.get(wall, 0.0) + length
+        domains = tuple(
+            Domain(i, f, tuple((w, contacts_by_face.get(i, {})[w]) for w in WALLS if w in contacts_by_face.get(i, {})))
+            for i, f in enumerate(arr.faces)
+        )
+        segments = tuple(
+            Segment(k, tuple(map(float, nodes[u])), tuple(map(float, nodes[v])), rf, lf, tuple(sorted(bs)))
+            for k, ((u, v, bs), (lf, rf)) in enumerate(zip(arr.band_edges, arr.band_faces))
+        )
+        contacts = []
+        for d in domains:
+            for w, L in d.contacts:
+                contacts.append(Contact(len(contacts), d.index, w, L))
+        clean = tuple(tuple((float(x), float(y)) for x, y in band) for band in bands)
+        return cls(box, clean, domains, segments, tuple(contacts), nodes, tol)
+
+    # -- derived views ----------------------------------------------------------------
+    @cached_property
+    def topology(self) -> Topology:
+        return Topology(
+            len(self.domains),
+            tuple((c.domain, c.wall) for c in self.contacts),
+            tuple((s.a, s.b) for s in self.segments),
+        )
+
+    @property
+    def normals(self) -> np.ndarray:
+        return np.array([s.normal for s in self.segments]).reshape(-1, 2)
+
+    @property
+    def tangents(self) -> np.ndarray:
+        return np.array([s.tangent for s in self.segments]).reshape(-1, 2)
+
+    @property
+    def lengths(self) -> np.ndarray:
+        return np.array([s.length for s in self.segments])
+
+    @property
+    def contact_lengths(self) -> np.ndarray:
+        return np.array([c.length for c in self.contacts])
+
+    @property
+    def angles(self) -> np.ndarray:
+        return np.array([s.alpha for s in self.segments])
+
+    @cached_property
+    def graph(self) -> nx.MultiGraph:
+        """Domains as nodes (polygon, area, contacts), band segments as edges (key = segment index)."""
+        g = nx.MultiGraph(box=(self.box.width, self.box.height))
+        for d in self.domains:
+            g.add_node(d.index, polygon=d.polygon, area=d.area, contacts=dict(d.contacts),
+                       walls="".join(w[0] for w in d.walls))
+        for s in self.segments:
+            g.add_edge(s.a, s.b, key=s.index, length=s.length, tangent=s.tangent, normal=s.normal,
+                       alpha=s.alpha, p=s.p, q=s.q, slope=s.slope_sign)
+        return g
+
+    def canonical_key(self, symmetric: bool = True) -> str:
+        """A key equal for isomorphic layouts (Weisfeiler-Lehman hash of the labelled graph).
+
+        Domains are labelled by the walls they touch and segments by the sign of their
+        slope. With ``symmetric=True`` the key is the least over the box's symmetry
+        group (the two mirror axes and the half turn), so mirror images share a key.
+        """
+        maps = [({}, 1)]
+        if symmetric:
+            maps += [({"left": "right", "right": "left"}, -1),
+                     ({"top": "bottom", "bottom": "top"}, -1),
+                     ({"left": "right", "right": "left", "top": "bottom", "bottom": "top"}, 1)]
+        keys = []
+        for wmap, slope in maps:
+            g = nx.Graph()
+            for d in self.domains:
+                g.add_node(d.index, label=",".join(sorted(wmap.get(w, w) for w in d.walls)))
+            # MultiGraph -> Graph with the multiset of slopes as edge label
+            lab: dict[tuple[int, int], list[int]] = {}
+            for s in self.segments:
+                lab.setdefault((min(s.a, s.b), max(s.a, s.b)), []).append(s.slope_sign * slope)
+            for (u, v), ls in lab.items():
+                g.add_edge(u, v, label=str(sorted(ls)))
+            keys.append(nx.weisfeiler_lehman_graph_hash(g, node_attr="label", edge_attr="label", iterations=4))
+        return min(keys)
+
+    def is_isomorphic(self, other: "Configuration") -> bool:
+        """Same topology (domains labelled by walls, segments by slope sign), ignoring positions."""
+        nm = lambda a, b: a["walls"] == b["walls"]  # noqa: E731
+        em = lambda a, b: sorted(e["slope"] for e in a.values()) == sorted(e["slope"] for e in b.values())  # noqa: E731
+        return nx.is_isomorphic(self.graph, other.graph, node_match=nm, edge_match=em)
+
+    # -- JSON ---------------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """The documented schema ``sbopt.configuration/1``: the box and the band polylines.
+
+        The arrangement is a deterministic function of these, so they rebuild the layout.
+        The derived graph is included for readers (domains with WKT polygons and wall
+        contacts, segments with their end points and domains); it is ignored on reading.
+        """
+        return {
+            "schema": SCHEMA,
+            "box": {"width": self.box.width, "height": self.box.height},
+            "bands": [[list(p) for p in band] for band in self.bands],
+            "tol": self.tol,
+            "domains": [
+                {"index": d.index, "area": d.area, "contacts": dict(d.contacts), "polygon": d.polygon.wkt}
+                for d in self.domains
+            ],
+            "segments": [
+                {"index": s.index, "p": list(s.p), "q": list(s.q), "a": s.a, "b": s.b,
+                 "length": s.length, "alpha": s.alpha}
+                for s in self.segments
+            ],
+        }
+
+    def to_json(self, **kw) -> str:
+        return json.dumps(self.to_dict(), **kw)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "Configuration":
+        if not isinstance(data, Mapping) or "bands" not in data:
+            raise ConfigurationError("configuration must be an object with 'box' and 'bands'")
+        schema = data.get("schema", SCHEMA)
+        if schema != SCHEMA:
+            raise ConfigurationError(f"unknown configuration schema {schema!r}; this version reads {SCHEMA!r}")
+        box = data.get("box")
+        if not isinstance(box, Mapping) or "width" not in box or "height" not in box:
+            raise ConfigurationError("configuration.box must be {'width': ..., 'height': ...}")
+        return cls.from_bands(Box(box["width"], box["height"]), data["bands"], data.get("tol", DEFAULT_TOL))
+
+    @classmethod
+    def from_json(cls, text: str) -> "Configuration":
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise ConfigurationError(f"configuration is not valid JSON: {exc}") from None
+        return cls.from_dict(data)

@@ -1,0 +1,213 @@
+"""The evaluator: a layout and a scene in; velocities, forces, dissipation and stress ratio out.
+
+Steps: solve the kinematics (admissible? free modes?); enumerate the slip-sign
+patterns the free modes allow (:mod:`sbopt.mechanisms`); for each, the
+realizability LP (:mod:`sbopt.statics`); keep the realizable mechanism of least
+dissipation. The dissipation is computed from the forces and slips,
+``Edot = sum mu N |dv| + sum mu_w N |slip|``, and the stress ratio twice: from the
+compressing-wall forces (``sigma_yy = (F_bottom + F_top) / (2 Lx)``) and from the
+energy balance ``s = 1 + e``; they agree for every realizable mechanism.
+
+Examples
+--------
+>>> from sbopt.scene import Scene
+>>> from sbopt.configuration import Configuration
+>>> from sbopt import theory
+>>> import math
+>>> sc = Scene.from_aspect(1.2, mu=0.3)
+>>> cfg = Configuration.from_bands(sc.box, [[(0, 0), (1, 1.2)]])
+>>> ev = evaluate(sc, cfg)
+>>> ev.realizable, math.isclose(ev.dissipation, theory.diagonal_dissipation(math.atan(1.2), 0.3))
+(True, True)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from sbopt.configuration import Configuration
+from sbopt.kinematics import kinematic_system, slip_system, solve_kinematics, wall_slip_system
+from sbopt.mechanisms import sign_patterns
+from sbopt.scene import COMPRESSING_WALLS, Scene
+from sbopt.statics import StaticSolution, realize, statics_system
+
+__all__ = ["Evaluation", "evaluate"]
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Everything the evaluator found for one layout in one scene.
+
+    ``dissipation`` is the normalised ``e = Edot / (|eps| sigma_xx V)``;
+    ``stress_ratio`` comes from the wall forces, ``stress_ratio_energy = 1 + e``.
+    Quantities that do not exist (an inadmissible or unrealizable layout) are None.
+    """
+
+    admissible: bool
+    realizable: bool
+    kinematic_residual: float
+    kinematic_dof: int
+    violation: float | None
+    dissipation: float | None
+    dissipation_rate: float | None
+    stress_ratio: float | None
+    stress_ratio_energy: float | None
+    sigma_yy: float | None
+    velocities: np.ndarray | None
+    segment_slip: np.ndarray | None
+    segment_force: np.ndarray | None
+    contact_slip: np.ndarray | None
+    contact_normal_force: np.ndarray | None
+    contact_friction: np.ndarray | None
+    mechanisms_examined: int
+    statically_determinate: bool | None
+    notes: tuple[str, ...] = field(default=())
+
+    def to_dict(self, config: Configuration | None = None) -> dict[str, Any]:
+        """JSON-ready summary; with ``config``, per-domain and per-segment details."""
+        def num(x):
+            return None if x is None else float(x)
+
+        out: dict[str, Any] = {
+            "admissible": self.admissible,
+            "realizable": self.realizable,
+            "dissipation": num(self.dissipation),
+            "stress_ratio": num(self.stress_ratio),
+            "stress_ratio_energy": num(self.stress_ratio_energy),
+            "sigma_yy": num(self.sigma_yy),
+            "kinematic_dof": self.kinematic_dof,
+            "kinematic_residual": self.kinematic_residual,
+            "violation": num(self.violation),
+            "mechanisms_examined": self.mechanisms_examined,
+            "statically_determinate": self.statically_determinate,
+            "notes": list(self.notes),
+        }
+        if config is not None:
+            out["domains"] = [
+                {
+                    "index": d.index,
+                    "area": d.area,
+                    "centroid": list(d.polygon.centroid.coords[0]),
+                    "contacts": dict(d.contacts),
+                    "velocity": None if self.velocities is None else self.velocities[d.index].tolist(),
+                }
+                for d in config.domains
+            ]
+            out["segments"] = [
+                {
+                    "index": s.index,
+                    "p": list(s.p),
+                    "q": list(s.q),
+                    "domains": [s.a, s.b],
+                    "length": s.length,
+                    "angle_deg": float(np.degrees(s.alpha)),
+                    "slip": None if self.segment_slip is None else float(self.segment_slip[s.index]),
+                    "normal_force": None if self.segment_force is None else float(self.segment_force[s.index]),
+                }
+                for s in config.segments
+            ]
+            out["contacts"] = [
+                {
+                    "domain": c.domain,
+                    "wall": c.wall,
+                    "length": c.length,
+                    "slip": None if self.contact_slip is None else float(self.contact_slip[c.index]),
+                    "normal_force": None if self.contact_normal_force is None else float(self.contact_normal_force[c.index]),
+                    "friction": None if self.contact_friction is None else float(self.contact_friction[c.index]),
+                }
+                for c in config.contacts
+            ]
+        return out
+
+
+def _signs(x: np.ndarray, tol: float) -> np.ndarray:
+    return np.where(np.abs(x) <= tol, 0, np.sign(x)).astype(int)
+
+
+def evaluate(scene: Scene, config: Configuration, tol: float = 1e-9, max_mechanisms: int = 4096) -> Evaluation:
+    """Evaluate ``config`` in ``scene`` (see the module docstring).
+
+    Parameters
+    ----------
+    tol : relative tolerance for admissibility, zero slips and force balance.
+    max_mechanisms : cap on the slip-sign patterns examined when velocities are not unique.
+    """
+    if abs(config.box.width - scene.box.width) > 1e-12 * scene.box.size or abs(
+        config.box.height - scene.box.height
+    ) > 1e-12 * scene.box.size:
+        raise ValueError("configuration box and scene box differ")
+    topo = config.topology
+    vscale = scene.loading.strain_rate * scene.box.size
+    fscale = scene.sigma_xx * scene.box.size
+    kin = solve_kinematics(kinematic_system(topo, config.normals, scene.u_x, scene.u_y), vscale, tol)
+    blank = dict(
+        violation=None, dissipation=None, dissipation_rate=None, stress_ratio=None, stress_ratio_energy=None,
+        sigma_yy=None, segment_force=None, contact_normal_force=None, contact_friction=None,
+        statically_determinate=None,
+    )
+    if not kin.admissible:
+        return Evaluation(False, False, kin.residual, kin.dof, velocities=None, segment_slip=None,
+                          contact_slip=None, mechanisms_examined=0,
+                          notes=("no domain velocities satisfy the wall and band conditions",), **blank)
+    D = slip_system(topo, config.tangents).matrix()
+    W = wall_slip_system(topo).matrix()
+    frictional = scene.walls.frictional
+    patterns = sign_patterns(kin.v0, kin.null, D, W if frictional else np.zeros((0, D.shape[1])),
+                             vscale * tol * 10, max_mechanisms)
+    best: tuple[StaticSolution, np.ndarray] | None = None
+    least_violation = np.inf
+    for v in patterns:
+        seg_s = _signs(D @ v, vscale * tol * 10)
+        con_s = _signs(W @ v, vscale * tol * 10)
+        system, layout = statics_system(topo, config.normals, config.tangents, config.contact_lengths,
+                                        seg_s, con_s, scene.mu, scene.wall_friction, scene.sigma_xx, frictional)
+        sol = realize(system, layout, fscale, tol * 10)
+        if sol.realizable:
+            if best is None or sol.objective < best[0].objective - 1e-12 * fscale:
+                best = (sol, v, layout, con_s)
+        else:
+            least_violation = min(least_violation, sol.violation)
+    notes = []
+    if kin.dof:
+        notes.append(f"domain velocities not unique ({kin.dof} free mode(s)); examined {len(patterns)} "
+                     "slip-sign pattern(s) and kept the realizable mechanism of least dissipation")
+    if best is None:
+        v = patterns[0]
+        return Evaluation(True, False, kin.residual, kin.dof, velocities=v.reshape(-1, 2),
+                          segment_slip=D @ v, contact_slip=W @ v, mechanisms_examined=len(patterns),
+                          notes=tuple(notes + ["no balanced forces with N >= 0 inside the friction cones"]),
+                          **{**blank, "violation": float(least_violation)})
+    sol, v, layout, con_s = best
+    f = sol.forces
+    slip = D @ v
+    wslip = W @ v
+    K = len(topo.segments)
+    Nseg = f[:K]
+    Ncon = np.zeros(len(topo.contacts))
+    fric = np.zeros(len(topo.contacts))
+    for i, c in enumerate(layout.comp):
+        Ncon[c] = f[K + i]
+    for c, (d, wall) in enumerate(topo.contacts):
+        if wall not in COMPRESSING_WALLS:
+            Ncon[c] = scene.sigma_xx * config.contacts[c].length
+        if frictional and con_s[c] != 0:
+            fric[c] = -scene.wall_friction * con_s[c] * Ncon[c]
+    for j, (kind, idx) in enumerate(layout.static):
+        if kind == "contact":
+            fric[idx] = f[K + len(layout.comp) + j]
+    edot = float(scene.mu * np.sum(Nseg * np.abs(slip)) + scene.wall_friction * np.sum(Ncon * np.abs(wslip)))
+    e = edot / scene.power_scale
+    F = sum(Ncon[c] for c, (_, w) in enumerate(topo.contacts) if w in COMPRESSING_WALLS)
+    sigma_yy = F / (2 * scene.box.width)
+    if not sol.determinate:
+        notes.append("forces not unique (statically indeterminate); reported the balanced forces of least dissipation")
+    return Evaluation(
+        admissible=True, realizable=True, kinematic_residual=kin.residual, kinematic_dof=kin.dof,
+        violation=0.0, dissipation=e, dissipation_rate=edot, stress_ratio=sigma_yy / scene.sigma_xx,
+        stress_ratio_energy=1.0 + e, sigma_yy=sigma_yy, velocities=v.reshape(-1, 2), segment_slip=slip,
+        segment_force=Nseg, contact_slip=wslip, contact_normal_force=Ncon, contact_friction=fric,
+        mechanisms_examined=len(patterns), statically_determinate=sol.determinate, notes=tuple(notes),
+    )

@@ -1,0 +1,145 @@
+"""Mechanisms of a layout whose velocities are not unique: the slip-sign patterns.
+
+With free kinematic modes the velocities are ``v = v0 + Z t``. Every band slip and
+every wall slip is affine in ``t``; the sign of each fixes the direction of its
+friction force, so the statics is linear once the signs are fixed. The hyperplanes
+``slip = 0`` cut t-space into faces; :func:`sign_patterns` returns one velocity
+field per face (bands slip with a definite sign; wall contacts may also not slip,
+which is where static friction acts, e.g. the X with frictional walls).
+
+Within one face the balanced forces do no work on the free modes, so the
+dissipation depends only on the face, not on the point chosen in it.
+
+Faces are enumerated depth first, each partial pattern checked by a small LP
+(scipy's HiGHS) that maximises the margin of the strict inequalities.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import linprog
+
+__all__ = ["sign_patterns"]
+
+
+def _feasible(G, c, signs, bound, scale):
+    """Max margin s: sign_i (c_i + G_i t) >= s (sign != 0), c_i + G_i t = 0 (sign = 0)."""
+    m = G.shape[1]
+    A_ub, b_ub, A_eq, b_eq = [], [], [], []
+    for i, s in enumerate(signs):
+        if s == 0:
+            A_eq.append(np.append(G[i], 0.0))
+            b_eq.append(-c[i])
+        else:
+            A_ub.append(np.append(-s * G[i], 1.0))
+            b_ub.append(s * c[i])
+    cost = np.zeros(m + 1)
+    cost[-1] = -1.0
+    res = linprog(
+        cost,
+        A_ub=np.array(A_ub) if A_ub else None,
+        b_ub=np.array(b_ub) if b_ub else None,
+        A_eq=np.array(A_eq) if A_eq else None,
+        b_eq=np.array(b_eq) if b_eq else None,
+        bounds=[(-bound, bound)] * m + [(None, scale)],
+        method="highs",
+    )
+    if res.status != 0:
+        return None
+    return res.x[:m], -res.fun
+
+
+def _central(G, c, signs, margin, bound):
+    """The point of least |t|_1 in the face, with the strict slips at least ``margin``."""
+    m = G.shape[1]
+    A_ub, b_ub, A_eq, b_eq = [], [], [], []
+    for i, s in enumerate(signs):
+        row = np.concatenate([G[i], -G[i]])
+        if s == 0:
+            A_eq.append(row)
+            b_eq.append(-c[i])
+        else:
+            A_ub.append(-s * row)
+            b_ub.append(s * c[i] - margin)
+    res = linprog(
+        np.ones(2 * m),
+        A_ub=np.array(A_ub) if A_ub else None,
+        b_ub=np.array(b_ub) if b_ub else None,
+        A_eq=np.array(A_eq) if A_eq else None,
+        b_eq=np.array(b_eq) if b_eq else None,
+        bounds=[(0, bound)] * (2 * m),
+        method="highs",
+    )
+    return None if res.status != 0 else res.x[:m] - res.x[m:]
+
+
+def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096) -> list[np.ndarray]:
+    """One velocity field per face of the slip-sign arrangement.
+
+    Parameters
+    ----------
+    v0, Z : particular solution and null-space basis of the kinematics.
+    D, W : band-slip and wall-slip operators (rows); ``W`` may have no rows.
+    zero_tol : a slip below this is zero (velocity units).
+
+    Returns
+    -------
+    list of velocity vectors ``v0 + Z t``, one per face (just ``[v0]`` without free modes);
+    the point of each face is the one nearest ``v0`` (least ``|t|_1``) whose slips keep half
+    the face's largest margin, so velocities stay of the order of the wall velocities.
+
+    Examples
+    --------
+    One free mode, one band whose slip is ``t``: two faces, slip > 0 and slip < 0.
+
+    >>> vs = sign_patterns(np.zeros(1), np.eye(1), np.eye(1), np.zeros((0, 1)), 1e-12)
+    >>> sorted(float(np.sign(v[0])) for v in vs)
+    [-1.0, 1.0]
+    """
+    v0 = np.asarray(v0, float)
+    if Z.shape[1] == 0:
+        return [v0]
+    rows, allowed = [], []
+    for M, options in ((D, (1, -1)), (W, (1, 0, -1))):
+        if M.shape[0] == 0:
+            continue
+        G = M @ Z
+        c = M @ v0
+        for i in range(M.shape[0]):
+            if np.linalg.norm(G[i]) > 1e-12 * max(1.0, np.linalg.norm(M[i])):
+                rows.append((G[i], c[i]))
+                allowed.append(options)
+    if not rows:
+        return [v0]
+    G = np.array([r[0] for r in rows])
+    c = np.array([r[1] for r in rows])
+    scale = max(zero_tol * 1e9, np.max(np.abs(c)), 1e-300)
+    bound = 1e3 * scale
+    out: list[np.ndarray] = []
+
+    def dfs(prefix: list[int]) -> None:
+        if len(out) >= max_patterns:
+            return
+        k = len(prefix)
+        if k == len(rows):
+            r = _feasible(G, c, prefix, bound, scale)
+            if r is not None and (r[1] > zero_tol or all(s == 0 for s in prefix)):
+                t = _central(G, c, prefix, min(r[1], scale) / 2, bound)
+                out.append(v0 + Z @ (r[0] if t is None else t))
+            return
+        for s in allowed[k]:
+            trial = prefix + [s]
+            r = _feasible(G[: k + 1], c[: k + 1], trial, bound, scale)
+            if r is None:
+                continue
+            strict = any(x != 0 for x in trial)
+            if strict and r[1] <= zero_tol:
+                continue
+            dfs(trial)
+
+    dfs([])
+    if len(out) >= max_patterns:
+        raise RuntimeError(
+            f"more than {max_patterns} slip-sign patterns: the layout has too many free velocity modes"
+        )
+    return out or [v0]

@@ -1,0 +1,215 @@
+"""Statics of a layout: the force balance of every domain, and its realizability LP.
+
+Unknown forces ``f`` (conventions, "Statics"):
+
+* ``N_k >= 0`` the normal force on band segment ``k``. On domain ``a`` (right of
+  the segment) it acts as ``N_k (-n + mu s_k t)``, on ``b`` as the opposite, where
+  ``s_k`` is the sign of the slip ``dv_k = (v_b - v_a) . t``: Coulomb friction
+  ``mu N_k`` opposing the relative slip. A segment that does not slip
+  (``s_k = 0``) carries static friction ``T t`` with ``|T| <= mu N_k`` instead.
+* ``N_c >= 0`` the normal force of a compressing wall on each domain touching it.
+* Static friction ``T_c`` on wall contacts that do not slip (``|T_c| <= mu_w N_c``);
+  slipping contacts carry ``mu_w N_c`` opposing the slip. None of these exist when
+  ``mu_w = 0``: the model only has what the scene needs.
+
+Confining walls press with the prescribed ``sigma_xx`` times the contact length.
+
+:func:`statics_system` assembles the balance once for numbers or CasADi
+expressions; :func:`realize` solves the linear feasibility problem with cvxpy and,
+where forces are not unique, returns the balanced forces of least dissipation
+(equivalently, least ``sigma_yy``: the energy balance makes the two the same).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cvxpy as cp
+import numpy as np
+
+from sbopt.configuration import Topology
+from sbopt.linear import LinearSystem
+from sbopt.scene import COMPRESSING_WALLS
+
+__all__ = ["ForceLayout", "statics_system", "StaticSolution", "realize", "LP_SOLVER"]
+
+def _silence_highs_banner() -> None:
+    """HiGHS prints a copyright banner on stdout when its first instance is made; make it
+    once with stdout pointed at /dev/null, so that the JSON the CLI prints stays clean."""
+    import os
+    import sys
+
+    try:
+        import highspy
+    except ImportError:  # pragma: no cover
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        highspy.Highs()
+    finally:
+        os.dup2(saved, 1)
+        os.close(devnull)
+        os.close(saved)
+
+
+_silence_highs_banner()
+
+#: cvxpy solver for the realizability LP (HiGHS: exact simplex/IPM answers for small LPs, fast).
+LP_SOLVER = "HIGHS"
+
+
+@dataclass(frozen=True)
+class ForceLayout:
+    """Where each unknown force sits in ``f``.
+
+    ``f = [N_0 .. N_{K-1}, N_c for c in comp, T for s in static]``; ``static`` names
+    what each friction variable belongs to (``("segment", k)`` or ``("contact", c)``)
+    and ``cones`` holds ``(i_T, i_N, coef, const)``: ``|f[i_T]| <= coef f[i_N] + const``.
+    """
+
+    n_segments: int
+    comp: tuple[int, ...]
+    static: tuple[tuple[str, int], ...]
+    cones: tuple[tuple[int, int, object, object], ...]
+
+    @property
+    def size(self) -> int:
+        return self.n_segments + len(self.comp) + len(self.static)
+
+    @property
+    def nonnegative(self) -> tuple[int, ...]:
+        return tuple(range(self.n_segments + len(self.comp)))
+
+    def comp_index(self, c: int) -> int:
+        return self.n_segments + self.comp.index(c)
+
+
+def statics_system(
+    topo: Topology,
+    normals,
+    tangents,
+    contact_lengths,
+    seg_signs,
+    contact_signs,
+    mu,
+    mu_w,
+    sigma_xx,
+    wall_friction: bool,
+) -> tuple[LinearSystem, ForceLayout]:
+    """Force balance ``A f = b`` (rows ``2d, 2d+1`` for domain ``d``) and the force layout.
+
+    Geometry and ``mu``, ``mu_w``, ``sigma_xx`` may be CasADi expressions; the sign
+    vectors are integers fixed by the mechanism (or the family's topology).
+    ``wall_friction=False`` leaves out every wall-friction term and variable.
+    """
+    K = len(topo.segments)
+    comp = tuple(c for c, (_, w) in enumerate(topo.contacts) if w in COMPRESSING_WALLS)
+    static: list[tuple[str, int]] = []
+    cones: list[tuple[int, int, object, object]] = []
+    entries: list[tuple[int, int, object]] = []
+    rhs: list[object] = [0.0] * (2 * topo.n_domains)
+    n_base = K + len(comp)
+
+    def new_static(kind: str, idx: int) -> int:
+        static.append((kind, idx))
+        return n_base + len(static) - 1
+
+    for k, (a, b) in enumerate(topo.segments):
+        nx_, ny_ = normals[k][0], normals[k][1]
+        tx, ty = tangents[k][0], tangents[k][1]
+        s = int(seg_signs[k])
+        if s != 0:
+            cx, cy = -nx_ + mu * s * tx, -ny_ + mu * s * ty
+        else:
+            cx, cy = -nx_, -ny_
+            j = new_static("segment", k)
+            entries += [(2 * a, j, tx), (2 * a + 1, j, ty), (2 * b, j, -tx), (2 * b + 1, j, -ty)]
+            cones.append((j, k, mu, 0.0))
+        entries += [(2 * a, k, cx), (2 * a + 1, k, cy), (2 * b, k, -cx), (2 * b + 1, k, -cy)]
+
+    for c, (d, wall) in enumerate(topo.contacts):
+        s = int(contact_signs[c]) if wall_friction else 0
+        if wall in COMPRESSING_WALLS:
+            j = n_base - len(comp) + comp.index(c)
+            entries.append((2 * d + 1, j, 1.0 if wall == "bottom" else -1.0))
+            if wall_friction:
+                if s != 0:
+                    entries.append((2 * d, j, -mu_w * s))
+                else:
+                    jt = new_static("contact", c)
+                    entries.append((2 * d, jt, 1.0))
+                    cones.append((jt, j, mu_w, 0.0))
+        else:
+            F = sigma_xx * contact_lengths[c]
+            rhs[2 * d] = rhs[2 * d] - (F if wall == "left" else -F)
+            if wall_friction:
+                if s != 0:
+                    rhs[2 * d + 1] = rhs[2 * d + 1] + mu_w * s * F
+                else:
+                    jt = new_static("contact", c)
+                    entries.append((2 * d + 1, jt, 1.0))
+                    cones.append((jt, -1, 0.0, mu_w * F))
+    layout = ForceLayout(K, comp, tuple(static), tuple(cones))
+    return LinearSystem.from_entries(entries, rhs, (2 * topo.n_domains, layout.size)), layout
+
+
+@dataclass(frozen=True)
+class StaticSolution:
+    """Outcome of :func:`realize`: forces of least ``sigma_yy`` or the least violation."""
+
+    realizable: bool
+    forces: np.ndarray | None
+    objective: float | None
+    violation: float
+    status: str
+    determinate: bool
+
+
+def _cone_constraints(f, layout: ForceLayout):
+    cons = []
+    if layout.nonnegative:
+        cons.append(f[list(layout.nonnegative)] >= 0)
+    for jt, jn, coef, const in layout.cones:
+        bound = float(const) + (float(coef) * f[jn] if jn >= 0 else 0.0)
+        cons += [f[jt] <= bound, -f[jt] <= bound]
+    return cons
+
+
+def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: float = 1e-8) -> StaticSolution:
+    """Solve the realizability LP: ``A f = b``, ``N >= 0``, friction cones; minimise ``sum N_c``.
+
+    Returns the forces of least compressing-wall force when realizable; otherwise
+    the least violation ``min ||A f - b||_1 / force_scale`` under the sign and cone
+    conditions. ``force_scale`` (``sigma_xx`` times the box diagonal) makes the
+    tolerances relative.
+    """
+    A = system.matrix()  # dimensionless coefficients; the unknowns are scaled: f = force_scale * x
+    b = np.asarray(system.rhs, float) / force_scale
+    n = layout.size
+    determinate = bool(np.linalg.matrix_rank(A) == n) if n else True
+    f = cp.Variable(n)
+    cons = _cone_constraints(f, layout)
+    comp = [layout.n_segments + i for i in range(len(layout.comp))]
+    obj = cp.sum(f[comp]) if comp else cp.Constant(0.0)
+    prob = cp.Problem(cp.Minimize(obj), cons + [A @ f == b])
+    try:
+        prob.solve(solver=LP_SOLVER)
+    except cp.error.SolverError:
+        prob.solve(solver="CLARABEL")
+    if prob.status == cp.OPTIMAL and f.value is not None:
+        x = np.asarray(f.value, float)
+        viol = float(np.max(np.abs(A @ x - b))) if len(b) else 0.0
+        nn = list(layout.nonnegative)
+        if viol <= tol and (not nn or x[nn].min() >= -tol):
+            if nn:
+                x[nn] = np.maximum(x[nn], 0.0)
+            return StaticSolution(True, x * force_scale, float(prob.value) * force_scale, 0.0, prob.status, determinate)
+    # least violation
+    g = cp.Variable(n)
+    prob2 = cp.Problem(cp.Minimize(cp.norm1(A @ g - b)), _cone_constraints(g, layout))
+    prob2.solve(solver=LP_SOLVER)
+    viol = float(prob2.value) if prob2.value is not None else float("inf")
+    return StaticSolution(False, None, None, viol, prob.status, determinate)

@@ -1,0 +1,165 @@
+"""The evaluator against the paper's closed forms, derivations written here, and identities."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from layouts import cell, diagonal, lattice, x_pattern
+from sbopt import theory
+from sbopt.configuration import Configuration
+from sbopt.evaluate import evaluate
+from sbopt.scene import Scene
+
+FAST = settings(max_examples=25, deadline=None)
+
+
+def run(scene, bands):
+    return evaluate(scene, Configuration.from_bands(scene.box, bands))
+
+
+def _realizable_aspect(mu, lo=1.05, hi=6.0):
+    """Aspect ratios for which a band at beta can slide: tan(beta) > mu (paper: alpha > phi)."""
+    return st.floats(min_value=lo, max_value=hi).map(lambda f: f * max(mu, 0.05))
+
+
+@FAST
+@given(st.floats(0.0, 1.5), st.data())
+def test_diagonal_matches_e_d(mu, data):
+    # paper Eq. (dissiprate): e = e_d(beta) for the diagonal, frictionless walls
+    t = data.draw(_realizable_aspect(mu))
+    sc = Scene.from_aspect(t, mu=mu)
+    for rising in (True, False):  # mirror image: same value
+        ev = run(sc, diagonal(sc.box.width, sc.box.height, rising))
+        assert ev.admissible and ev.realizable
+        assert ev.dissipation == pytest.approx(theory.diagonal_dissipation(math.atan(t), mu), rel=1e-9, abs=1e-12)
+        # identity: stress ratio from the wall forces equals 1 + e (energy balance)
+        assert ev.stress_ratio == pytest.approx(ev.stress_ratio_energy, rel=1e-9)
+
+
+@FAST
+@given(st.floats(0.0, 1.5), st.floats(0.05, 0.95), st.data())
+def test_elementary_cell_degenerate_with_diagonal(mu, a, data):
+    # paper: the elementary cell has the diagonal's dissipation for every reflection point
+    t = data.draw(_realizable_aspect(mu))
+    sc = Scene.from_aspect(t, mu=mu, width=1.3)
+    ev = run(sc, [cell(0.0, 0.0, sc.box.width, sc.box.height, a)])
+    assert ev.admissible and ev.realizable and ev.kinematic_dof == 0
+    assert ev.dissipation == pytest.approx(theory.diagonal_dissipation(math.atan(t), mu), rel=1e-9, abs=1e-12)
+    assert ev.stress_ratio == pytest.approx(ev.stress_ratio_energy, rel=1e-9)
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(1, 6), st.integers(1, 6), st.floats(0.0, 1.0), st.floats(0.1, 0.9), st.data())
+def test_lattice_matches_e_d_of_lattice_angle(q, r, mu, a, data):
+    # conventions: a q x r lattice of mirrored cells has angle atan((q/r) tan beta), e = e_d(that angle)
+    t = data.draw(_realizable_aspect(mu * r / q, lo=1.1, hi=5.0))
+    sc = Scene.from_aspect(t, mu=mu)
+    alpha = math.atan(q / r * t)
+    if alpha > math.radians(88):
+        return
+    ev = run(sc, lattice(sc.box.width, sc.box.height, q, r, a))
+    assert ev.admissible and ev.realizable
+    assert ev.dissipation == pytest.approx(theory.diagonal_dissipation(alpha, mu), rel=1e-8, abs=1e-12)
+    assert ev.stress_ratio == pytest.approx(ev.stress_ratio_energy, rel=1e-8)
+
+
+@pytest.mark.parametrize("q, r", [(6, 4), (7, 5), (8, 3), (5, 8)])
+def test_large_lattices_with_arithmetic_vertices(q, r):
+    # conventions: lattices of many cells, odd and even q and r, vertices from arithmetic
+    mu = 0.3
+    t = math.tan(theory.alpha_mc(mu)) * r / q  # lattice angle = alpha_MC: the optimum
+    sc = Scene.from_aspect(t, mu=mu, width=0.7)
+    ev = run(sc, lattice(sc.box.width, sc.box.height, q, r, 0.37))
+    assert ev.realizable
+    assert ev.stress_ratio == pytest.approx(theory.stress_ratio_min(mu), rel=1e-8)
+
+
+@FAST
+@given(st.floats(0.0, 1.5), st.floats(0.01, 0.5), st.data())
+def test_x_no_wall_slip_and_paper_stress_ratio(mu, mu_w, data):
+    # paper (frictional walls): the X has no slip at the walls, so s = s(beta) for any mu_w
+    t = data.draw(_realizable_aspect(mu, lo=1.1, hi=4.0))
+    sc = Scene.from_aspect(t, mu=mu, wall_friction=mu_w)
+    ev = run(sc, x_pattern(sc.box.width, sc.box.height))
+    assert ev.realizable
+    assert np.max(np.abs(ev.contact_slip)) <= 1e-9 * sc.loading.strain_rate * sc.box.size
+    assert ev.stress_ratio == pytest.approx(theory.x_stress_ratio(t, mu), rel=1e-9)
+    assert ev.stress_ratio_energy == pytest.approx(ev.stress_ratio, rel=1e-9)
+
+
+def test_x_frictionless_walls_is_degenerate_in_its_free_mode():
+    # frictionless walls: the X's rotation-like free mode costs nothing (walls do no work
+    # tangentially), and its stress ratio is still s(beta)
+    sc = Scene.from_aspect(1.3, mu=0.3)
+    ev = run(sc, x_pattern(1.0, 1.3))
+    assert ev.kinematic_dof == 1 and ev.mechanisms_examined >= 1
+    assert ev.stress_ratio == pytest.approx(theory.x_stress_ratio(1.3, 0.3), rel=1e-9)
+
+
+def _diagonal_with_wall_friction(t, mu, mw, sxx=1.0, eps=1.0):
+    """Derivation (this test): lower-right triangle of the rising diagonal, velocity (u_x, u_y).
+
+    Forces on it: right wall (-sxx Ly, -mw sxx Ly) [it slides up along the wall];
+    bottom wall (-mw Nb, Nb) [it slides right]; band N (sin b - mu cos b, -(cos b + mu sin b)).
+    x: -sxx Ly - mw Nb + N (sin b - mu cos b) = 0;  y: -mw sxx Ly + Nb - N (cos b + mu sin b) = 0.
+    The upper-left triangle is its half-turn image. Edot = mu N dv + 2 mw (Nb u_x + sxx Ly u_y).
+    """
+    Lx, Ly = 1.0, t
+    b = math.atan(t)
+    A = np.array([[math.sin(b) - mu * math.cos(b), -mw], [-(math.cos(b) + mu * math.sin(b)), 1.0]])
+    N, Nb = np.linalg.solve(A, [sxx * Ly, mw * sxx * Ly])
+    ux, uy = Lx * eps / 2, Ly * eps / 2
+    dv = 2 * math.hypot(ux, uy)
+    edot = mu * N * dv + 2 * mw * (Nb * ux + sxx * Ly * uy)
+    return edot / (eps * sxx * Lx * Ly), Nb / (Lx * sxx)
+
+
+@pytest.mark.parametrize("t, mu, mw", [(1.0, 0.226, 0.12), (1.7, 0.5, 0.3), (0.8, 0.1, 0.05)])
+def test_diagonal_with_wall_friction(t, mu, mw):
+    sc = Scene.from_aspect(t, mu=mu, wall_friction=mw)
+    ev = run(sc, diagonal(1.0, t))
+    e, s = _diagonal_with_wall_friction(t, mu, mw)
+    assert ev.dissipation == pytest.approx(e, rel=1e-9)
+    assert ev.stress_ratio == pytest.approx(s, rel=1e-9)
+    assert ev.stress_ratio_energy == pytest.approx(s, rel=1e-9)
+    # and more than with frictionless walls
+    assert ev.dissipation > theory.diagonal_dissipation(math.atan(t), mu)
+
+
+def test_broken_cell_is_not_admissible():
+    # a quadrilateral whose sides are not parallel to the diagonals: the inner domain would need
+    # four normal conditions with two unknowns (conventions, kinematics)
+    sc = Scene.from_aspect(1.0, mu=0.2)
+    ev = run(sc, [[(0.3, 0.0), (1.0, 0.5), (0.6, 1.0), (0.0, 0.3), (0.3, 0.0)]])
+    assert not ev.admissible and not ev.realizable
+    assert ev.kinematic_residual > 1e-3
+    assert ev.dissipation is None and ev.stress_ratio is None
+
+
+def test_steep_friction_is_not_realizable():
+    # paper: P = sigma_xx / (1 - mu cot alpha) < 0 when alpha < phi: no compressive solution
+    sc = Scene.from_aspect(0.2, mu=0.5)  # beta = atan(0.2) < phi = atan(0.5)
+    ev = run(sc, diagonal(1.0, 0.2))
+    assert ev.admissible and not ev.realizable
+    assert ev.violation > 0
+    assert ev.dissipation is None
+
+
+def test_scaling_invariance():
+    # e and s are dimensionless: scaling the box, sigma_xx and the strain rate changes nothing
+    base = run(Scene.from_aspect(1.4, mu=0.3), lattice(1.0, 1.4, 2, 3, 0.4))
+    sc = Scene.from_aspect(1.4, mu=0.3, sigma_xx=7.0, strain_rate=0.01, width=13.0)
+    big = run(sc, lattice(13.0, 13.0 * 1.4, 2, 3, 0.4))
+    assert big.dissipation == pytest.approx(base.dissipation, rel=1e-9)
+    assert big.sigma_yy == pytest.approx(7.0 * base.sigma_yy, rel=1e-9)
+
+
+def test_results_have_no_nan_and_nonnegative_forces():
+    sc = Scene.from_aspect(1.1, mu=0.4, wall_friction=0.2)
+    ev = run(sc, lattice(1.0, 1.1, 3, 2, 0.25))
+    if ev.realizable:
+        assert np.all(np.isfinite(ev.segment_force)) and ev.segment_force.min() >= 0
+        assert ev.contact_normal_force.min() >= 0
