@@ -45,6 +45,11 @@ class Arrangement:
     faces : list of shapely Polygons (oriented counter-clockwise).
     band_faces : list of (left_face, right_face) for each band edge i -> j.
     wall_faces : list of the face of each wall edge.
+    node_origin : for each node, where it comes from: ``("corner", fx, fy)`` (fractions
+        0/1 of the box), ``("vertex", band, index)`` or ``("cross", s1, s2)`` (the crossing
+        of input segments ``s1`` and ``s2``, see ``input_segments``). Parametric families use
+        it to rebuild the same nodes from symbolic vertices.
+    input_segments : ``(band, index)`` of each input segment (vertex index -> index + 1).
     """
 
     nodes: np.ndarray
@@ -53,6 +58,8 @@ class Arrangement:
     faces: tuple
     band_faces: tuple
     wall_faces: tuple
+    node_origin: tuple = ()
+    input_segments: tuple = ()
 
 
 class _Clusters:
@@ -176,7 +183,8 @@ def build_arrangement(box: Box, bands, tol: float = DEFAULT_TOL) -> Arrangement:
     if len(bands) == 0:
         raise ConfigurationError("bands: a layout needs at least one band")
     cl = _Clusters(atol)
-    seg_vertices: list[tuple[int, int, int]] = []  # (cluster a, cluster b, band)
+    origin: list[tuple] = []  # provenance of each clustered point
+    seg_vertices: list[tuple[int, int, int, int]] = []  # (cluster a, cluster b, band, vertex)
     for b, poly in enumerate(bands):
         try:
             arr = np.asarray(poly, dtype=float)
@@ -195,17 +203,19 @@ def build_arrangement(box: Box, bands, tol: float = DEFAULT_TOL) -> Arrangement:
                 )
             q, on = _snap_to_walls(p, box, atol)
             ids.append(cl.add(q, on))
+            origin.append(("vertex", b, v))
         for v in range(len(ids) - 1):
-            seg_vertices.append((ids[v], ids[v + 1], b))
-    for c in ((0.0, 0.0), (box.width, 0.0), (box.width, box.height), (0.0, box.height)):
-        cl.add(np.array(c), 2)
+            seg_vertices.append((ids[v], ids[v + 1], b, v))
+    for fx, fy in ((0, 0), (1, 0), (1, 1), (0, 1)):
+        cl.add(np.array((fx * box.width, fy * box.height)), 3)
+        origin.append(("corner", fx, fy))
 
     def rep(i: int) -> np.ndarray:
         return cl.pts[cl.find(i)]
 
-    segs, seg_band = [], []
+    segs, seg_band, seg_src = [], [], []
     seen: dict[frozenset, int] = {}
-    for a, c, b in seg_vertices:
+    for a, c, b, vi in seg_vertices:
         ra, rc = cl.find(a), cl.find(c)
         if ra == rc:
             raise ConfigurationError(f"band {b}: a segment has zero length at {tuple(rep(a))}")
@@ -221,6 +231,7 @@ def build_arrangement(box: Box, bands, tol: float = DEFAULT_TOL) -> Arrangement:
             )
         segs.append((ra, rc))
         seg_band.append(b)
+        seg_src.append((b, vi))
     seg_xy = np.array([[rep(a), rep(c)] for a, c in segs])
 
     # crossings, clustered with the vertices
@@ -228,6 +239,7 @@ def build_arrangement(box: Box, bands, tol: float = DEFAULT_TOL) -> Arrangement:
     for i, j, p in _crossings(seg_xy, atol):
         q, on = _snap_to_walls(p, box, atol)
         k = cl.add(q, on)
+        origin.append(("cross", i, j))
         on_seg[i].append(k)
         on_seg[j].append(k)
 
@@ -235,6 +247,12 @@ def build_arrangement(box: Box, bands, tol: float = DEFAULT_TOL) -> Arrangement:
     roots = sorted({cl.find(i) for i in range(len(cl.pts))})
     nid = {r: n for n, r in enumerate(roots)}
     nodes = np.array([cl.pts[r] for r in roots])
+    rank_of = {"corner": 0, "vertex": 1, "cross": 2}
+    best_origin: dict[int, tuple] = {}
+    for i, o in enumerate(origin):
+        n = nid[cl.find(i)]
+        if n not in best_origin or rank_of[o[0]] < rank_of[best_origin[n][0]]:
+            best_origin[n] = o
 
     edge_bands: dict[tuple[int, int], set[int]] = {}
     for s, members in enumerate(on_seg):
@@ -305,4 +323,6 @@ def build_arrangement(box: Box, bands, tol: float = DEFAULT_TOL) -> Arrangement:
         faces=tuple(faces),
         band_faces=tuple(band_faces),
         wall_faces=tuple(wall_faces),
+        node_origin=tuple(best_origin[n] for n in range(len(nodes))),
+        input_segments=tuple(seg_src),
     )

@@ -61,6 +61,7 @@ class Contact:
     domain: int
     wall: str
     length: float
+    edges: tuple[tuple[int, int], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -73,6 +74,7 @@ class Segment:
     a: int
     b: int
     bands: tuple[int, ...]
+    nodes: tuple[int, int] = (-1, -1)
 
     @property
     def length(self) -> float:
@@ -140,6 +142,8 @@ class Configuration:
     contacts: tuple[Contact, ...]
     nodes: np.ndarray
     tol: float = DEFAULT_TOL
+    node_origin: tuple = ()
+    input_segments: tuple = ()
 
     # -- construction ---------------------------------------------------------------
     @classmethod
@@ -156,24 +160,26 @@ class Configuration:
         arr = build_arrangement(box, bands, tol)
         nodes = arr.nodes
         contacts_by_face: dict[int, dict[str, float]] = {}
+        edges_by_contact: dict[tuple[int, str], list[tuple[int, int]]] = {}
         for (u, v, wall), f in zip(arr.wall_edges, arr.wall_faces):
             length = float(np.hypot(*(nodes[v] - nodes[u])))
             d = contacts_by_face.setdefault(f, {})
             d[wall] = d.get(wall, 0.0) + length
+            edges_by_contact.setdefault((f, wall), []).append((u, v))
         domains = tuple(
             Domain(i, f, tuple((w, contacts_by_face.get(i, {})[w]) for w in WALLS if w in contacts_by_face.get(i, {})))
             for i, f in enumerate(arr.faces)
         )
         segments = tuple(
-            Segment(k, tuple(map(float, nodes[u])), tuple(map(float, nodes[v])), rf, lf, tuple(sorted(bs)))
+            Segment(k, tuple(map(float, nodes[u])), tuple(map(float, nodes[v])), rf, lf, tuple(sorted(bs)), (u, v))
             for k, ((u, v, bs), (lf, rf)) in enumerate(zip(arr.band_edges, arr.band_faces))
         )
         contacts = []
         for d in domains:
             for w, L in d.contacts:
-                contacts.append(Contact(len(contacts), d.index, w, L))
+                contacts.append(Contact(len(contacts), d.index, w, L, tuple(edges_by_contact[(d.index, w)])))
         clean = tuple(tuple((float(x), float(y)) for x, y in band) for band in bands)
-        return cls(box, clean, domains, segments, tuple(contacts), nodes, tol)
+        return cls(box, clean, domains, segments, tuple(contacts), nodes, tol, arr.node_origin, arr.input_segments)
 
     # -- derived views ----------------------------------------------------------------
     @cached_property

@@ -1,0 +1,88 @@
+"""Geometry of a configuration as a function of its band vertices: numbers or CasADi expressions.
+
+A parametric family keeps the combinatorial layout (the :class:`Topology` and the
+provenance of every node) of a reference configuration and rebuilds the node
+positions from symbolic vertices: a node is a box corner, a band vertex, or the
+crossing of two input segments. Segment tangents, normals, lengths and wall
+contact lengths follow, for the same kinematics and statics builders.
+
+Examples
+--------
+>>> from sbopt.scene import Box
+>>> from sbopt.configuration import Configuration
+>>> c = Configuration.from_bands(Box(2.0, 1.0), [[(0, 0), (2, 1)], [(0, 1), (2, 0)]])
+>>> g = geometry(c, c.bands, 2.0, 1.0)
+>>> np.allclose(np.array(g.normals, float), c.normals)
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from sbopt.configuration import Configuration
+
+__all__ = ["Geometry", "node_positions", "geometry"]
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Per segment ``normals``, ``tangents``, ``lengths``; per contact ``contact_lengths``."""
+
+    nodes: list
+    normals: list
+    tangents: list
+    lengths: list
+    contact_lengths: list
+
+
+def _sqrt(x):
+    if type(x).__module__.startswith("casadi"):
+        import casadi as ca
+
+        return ca.sqrt(x)
+    return float(np.sqrt(x))
+
+
+def node_positions(config: Configuration, vertices: Sequence[Sequence[Any]], Lx, Ly) -> list:
+    """Positions of the configuration's nodes from band ``vertices[b][v] = (x, y)``."""
+    out = []
+    for origin in config.node_origin:
+        kind = origin[0]
+        if kind == "corner":
+            out.append((origin[1] * Lx, origin[2] * Ly))
+        elif kind == "vertex":
+            out.append(tuple(vertices[origin[1]][origin[2]]))
+        else:
+            (b1, v1), (b2, v2) = config.input_segments[origin[1]], config.input_segments[origin[2]]
+            p, p2 = vertices[b1][v1], vertices[b1][v1 + 1]
+            q, q2 = vertices[b2][v2], vertices[b2][v2 + 1]
+            rx, ry = p2[0] - p[0], p2[1] - p[1]
+            sx, sy = q2[0] - q[0], q2[1] - q[1]
+            t = ((q[0] - p[0]) * sy - (q[1] - p[1]) * sx) / (rx * sy - ry * sx)
+            out.append((p[0] + t * rx, p[1] + t * ry))
+    return out
+
+
+def geometry(config: Configuration, vertices, Lx, Ly) -> Geometry:
+    """Segment and contact geometry of ``config`` with its vertices replaced by ``vertices``."""
+    P = node_positions(config, vertices, Lx, Ly)
+    normals, tangents, lengths = [], [], []
+    for s in config.segments:
+        u, v = s.nodes
+        dx, dy = P[v][0] - P[u][0], P[v][1] - P[u][1]
+        L = _sqrt(dx * dx + dy * dy)
+        tangents.append((dx / L, dy / L))
+        normals.append((-dy / L, dx / L))
+        lengths.append(L)
+    clen = []
+    for c in config.contacts:
+        total = 0.0
+        for u, v in c.edges:
+            dx, dy = P[v][0] - P[u][0], P[v][1] - P[u][1]
+            total = total + _sqrt(dx * dx + dy * dy)
+        clen.append(total)
+    return Geometry(P, normals, tangents, lengths, clen)

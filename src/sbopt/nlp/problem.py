@@ -1,0 +1,218 @@
+"""The NLP of one family: CasADi symbols, constraints and one compiled IPOPT solver.
+
+Decision variables ``x = [theta, v, f]``: the family parameters, the domain
+velocities and the unknown forces of :func:`sbopt.statics.statics_system` (band
+normal forces, compressing-wall normal forces, static friction where a contact
+sticks). Parameters ``p = [mu, mu_w, sigma_xx, Lx, Ly]`` (the strain rate is 1: ``e``
+does not depend on it), so one solver serves a whole sweep of scenes.
+
+Constraints: kinematics and force balance (equalities, the same builders as the
+evaluator), the slip of every band and sliding wall contact of the fixed sign of
+the mechanism (sticking contacts: zero slip), ``N >= 0`` (bounds), friction cones,
+``sin(alpha) - mu cos(alpha) >= margin`` on sliding segments (``alpha > phi``), and
+the family's own conditions (bounds keep vertices a margin away from corners).
+Objective: ``e = Edot / (|eps| sigma_xx V)`` with the slip signs fixed, so it is
+smooth (no ``|dv|``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from sbopt.configuration import Configuration
+from sbopt.families.base import Family
+from sbopt.geometry import geometry
+from sbopt.kinematics import kinematic_system, slip_system, wall_slip_system
+from sbopt.scene import COMPRESSING_WALLS, Scene
+from sbopt.statics import statics_system
+
+__all__ = ["Mechanism", "FamilyNLP", "IPOPT_OPTIONS", "scene_parameters", "independent_rows"]
+
+IPOPT_OPTIONS = {
+    "ipopt.print_level": 0,
+    "ipopt.sb": "yes",
+    "print_time": False,
+    "ipopt.tol": 1e-12,
+    "ipopt.constr_viol_tol": 1e-12,
+    "ipopt.max_iter": 1000,
+}
+
+#: The NLP's first pass uses a quasi-Newton Hessian (robust on these degenerate problems: flat
+#: directions such as a lattice's offset, statically indeterminate forces); a pass that does
+#: not converge fully is polished with the exact Hessian, warm-started (see ``FamilyNLP.solve``).
+LBFGS = {"ipopt.hessian_approximation": "limited-memory"}
+
+
+@dataclass(frozen=True)
+class Mechanism:
+    """The slip signs that fix the friction directions: bands and (frictional walls) contacts."""
+
+    segment_signs: tuple[int, ...]
+    contact_signs: tuple[int, ...]
+    frictional: bool
+
+
+def independent_rows(G, x, p, lbg, ubg, x_ref, p_ref, tol: float = 1e-9) -> np.ndarray:
+    """Indices of the constraints to keep: all inequalities and a maximal independent set of equalities.
+
+    The kinematics and statics have more equations than unknowns, with dependencies (always:
+    the volume balance of the kinematic rows and, with frictionless walls, the x force sum;
+    at the reference point: whatever the layout implies). IPOPT needs independent equalities,
+    so a maximal independent set at the reference is kept (QR with column pivoting of the
+    equality Jacobian's transpose); the dropped rows are checked at the solution.
+    """
+    import scipy.linalg
+
+    eq = np.flatnonzero(lbg == ubg)
+    keep_eq = eq
+    if len(eq):
+        J = np.asarray(ca.Function("J", [x, p], [ca.jacobian(G, x)])(x_ref, p_ref))[eq]
+        _, R, piv = scipy.linalg.qr(J.T, pivoting=True, mode="economic")
+        d = np.abs(np.diag(R)) if R.size else np.zeros(0)
+        rank = int(np.sum(d > tol * max(1.0, d.max() if d.size else 1.0)))
+        keep_eq = np.sort(eq[piv[:rank]])
+    return np.sort(np.concatenate([keep_eq, np.flatnonzero(lbg != ubg)])).astype(int)
+
+
+def scene_parameters(scene: Scene) -> np.ndarray:
+    return np.array([scene.mu, scene.wall_friction, scene.sigma_xx, scene.box.width, scene.box.height])
+
+
+class FamilyNLP:
+    """One family, one reference topology, one mechanism: the NLP and its solver.
+
+    Attributes ``n_vars`` and ``n_cons`` give the size (``dropped``: dependent equalities
+    left out); ``index`` maps variable names (``theta``, ``v``, ``N``, ``Nc``, ``T``) to
+    slices of ``x``. ``x_ref``, ``p_ref``: a reference point (an admissible mechanism)
+    where the independent equalities are chosen.
+    """
+
+    def __init__(self, family: Family, reference: Configuration, mechanism: Mechanism,
+                 x_ref: np.ndarray, p_ref: np.ndarray, angle_margin: float = 1e-6, options: dict | None = None):
+        self.family, self.reference, self.mechanism = family, reference, mechanism
+        topo = reference.topology
+        p = ca.SX.sym("p", 5)
+        mu, mu_w, sxx, Lx, Ly = (p[i] for i in range(5))
+        th = ca.SX.sym("theta", family.n_params)
+        nv = 2 * topo.n_domains
+        v = ca.SX.sym("v", nv)
+        theta = [th[i] for i in range(family.n_params)]
+        geo = geometry(reference, family.build(theta, Lx, Ly), Lx, Ly)
+        fr = mechanism.frictional
+        stat, layout = statics_system(topo, geo.normals, geo.tangents, geo.contact_lengths,
+                                      mechanism.segment_signs, mechanism.contact_signs, mu, mu_w, sxx, fr)
+        f = ca.SX.sym("f", layout.size)
+        self.layout = layout
+        g, lbg, ubg = [], [], []
+
+        def add(expr, lo, hi):
+            expr = ca.vec(ca.SX(expr))
+            g.append(expr)
+            lbg.extend([lo] * expr.shape[0])
+            ubg.extend([hi] * expr.shape[0])
+
+        add(kinematic_system(topo, geo.normals, Lx / 2, Ly / 2).residual(v), 0.0, 0.0)
+        add(stat.residual(f), 0.0, 0.0)
+        dv = slip_system(topo, geo.tangents).residual(v)
+        for k, s in enumerate(mechanism.segment_signs):
+            if s != 0:
+                add(s * dv[k], 0.0, ca.inf)
+                ty, tx = geo.tangents[k][1], geo.tangents[k][0]
+                sy = np.sign(reference.tangents[k][1]) or 1.0
+                sx = np.sign(reference.tangents[k][0]) or 1.0
+                add(sy * ty - mu * sx * tx, angle_margin, ca.inf)
+            else:
+                add(dv[k], 0.0, 0.0)
+        w = wall_slip_system(topo).residual(v)
+        if fr:
+            for c, s in enumerate(mechanism.contact_signs):
+                add(s * w[c] if s != 0 else w[c], 0.0, ca.inf if s != 0 else 0.0)
+        for jt, jn, coef, const in layout.cones:
+            bound = const + (coef * f[jn] if jn >= 0 else 0.0)
+            add(f[jt] - bound, -ca.inf, 0.0)
+            add(-f[jt] - bound, -ca.inf, 0.0)
+        for expr, lo, hi in family.constraints(theta):
+            add(expr, lo, hi)
+
+        edot = 0.0
+        for k, s in enumerate(mechanism.segment_signs):
+            if s != 0:
+                edot = edot + mu * f[k] * s * dv[k]
+        if fr:
+            for c, (d, wall) in enumerate(topo.contacts):
+                s = mechanism.contact_signs[c]
+                if s == 0:
+                    continue
+                normal = f[layout.comp_index(c)] if wall in COMPRESSING_WALLS else sxx * geo.contact_lengths[c]
+                edot = edot + mu_w * normal * s * w[c]
+        e = edot / (sxx * Lx * Ly)
+        comp = [layout.comp_index(c) for c in layout.comp]
+        sigma_yy = (ca.sum1(ca.vertcat(*[f[i] for i in comp])) if comp else 0.0) / (2 * Lx)
+
+        x = ca.vertcat(th, v, f)
+        G = ca.vertcat(*g) if g else ca.SX.zeros(0, 1)
+        lbg, ubg = np.array(lbg, float), np.array(ubg, float)
+        self._g_all = ca.Function("g_all", [x, p], [G])
+        self._lbg_all, self._ubg_all = lbg, ubg
+        keep = independent_rows(G, x, p, lbg, ubg, x_ref, p_ref)
+        self.dropped = int(len(lbg) - len(keep))
+        G = G[keep.tolist()] if len(keep) else ca.SX.zeros(0, 1)
+        lbg, ubg = lbg[keep], ubg[keep]
+        self.n_vars, self.n_cons = int(x.shape[0]), int(G.shape[0])
+        K, Cc = layout.n_segments, len(layout.comp)
+        n0 = family.n_params + nv
+        self.index = {
+            "theta": slice(0, family.n_params),
+            "v": slice(family.n_params, n0),
+            "N": slice(n0, n0 + K),
+            "Nc": slice(n0 + K, n0 + K + Cc),
+            "T": slice(n0 + K + Cc, n0 + layout.size),
+        }
+        self.lbg, self.ubg = lbg, ubg
+        lbx = np.full(self.n_vars, -np.inf)
+        ubx = np.full(self.n_vars, np.inf)
+        lbx[self.index["theta"]] = family.lower
+        ubx[self.index["theta"]] = family.upper
+        lbx[n0 : n0 + K + Cc] = 0.0
+        self.lbx, self.ubx = lbx, ubx
+        opts = dict(IPOPT_OPTIONS)
+        opts.update(options or {})
+        self._problem = {"x": x, "p": p, "f": e, "g": G}
+        self._opts = opts
+        self.solver = ca.nlpsol("sbopt_" + family.kind, "ipopt", self._problem, {**LBFGS, **opts})
+        self._exact = None
+        self._aux = ca.Function("aux", [x, p], [e, sigma_yy, dv, w, ca.vertcat(*[ca.atan2(ca.fabs(t[1]), ca.fabs(t[0])) for t in geo.tangents])])
+
+    def solve(self, scene: Scene, x0: np.ndarray, rounds: int = 3) -> dict:
+        """Solve from ``x0``; up to ``rounds`` passes (quasi-Newton, exact Hessian, ...) until IPOPT
+        reports full convergence."""
+        p = scene_parameters(scene)
+        x = np.clip(np.asarray(x0, float), self.lbx, self.ubx)
+        iters, t = 0, 0.0
+        for k in range(rounds):
+            solver = self.solver if k % 2 == 0 else self._exact_solver()
+            sol = solver(x0=x, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+            stats = solver.stats()
+            iters += int(stats.get("iter_count", 0))
+            t += float(stats.get("t_wall_total", 0.0))
+            x = np.asarray(sol["x"]).ravel()
+            if stats.get("return_status") == "Solve_Succeeded":
+                break
+        stats = dict(stats, iter_count=iters, t_wall_total=t, rounds=k + 1)
+        e, syy, dv, w, ang = (np.asarray(a).ravel() for a in self._aux(x, p))
+        gval = np.asarray(self._g_all(x, p)).ravel()
+        viol = float(np.max(np.concatenate([[0.0], self._lbg_all - gval, gval - self._ubg_all])))
+        return {
+            "x": x, "e": float(e[0]), "sigma_yy": float(syy[0]), "slip": dv, "wall_slip": w, "angles": ang,
+            "status": stats.get("return_status", "unknown"), "success": bool(stats.get("success", False)),
+            "iterations": int(stats.get("iter_count", -1)), "time": float(stats.get("t_wall_total", np.nan)),
+            "violation": viol, "rounds": stats["rounds"],
+        }
+
+    def _exact_solver(self):
+        if self._exact is None:
+            self._exact = ca.nlpsol("sbopt_exact_" + self.family.kind, "ipopt", self._problem, self._opts)
+        return self._exact
