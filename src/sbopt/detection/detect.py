@@ -31,7 +31,14 @@ class DetectionResult:
 
     ``n_points`` is the number of admissible ``(grid point, snapshot)`` pairs at the
     fitted angle (folded, the grid angle nearest to it): the pairs averaged into ``C_I``.
-    ``jackknife_err_deg`` is the leave-one-block-out error (NaN with one block).
+    ``angle_err_deg`` is the larger of two estimates of the statistical error of
+    the fitted centre: the fit's standard error (``fit.angle_err_deg``) and the
+    leave-one-block-out jackknife error over the blocks (chunks of snapshots,
+    samples) ``jackknife_err_deg`` (NaN with one block, then the fit error alone).
+    The fit error ignores that neighbouring angles share pairs (their residuals
+    are correlated) and the scatter between snapshots; on the LAMMPS run it is
+    ten times smaller than the jackknife error. Systematic errors of the method
+    are measured separately (``docs/detection.md``).
     """
 
     angle_deg: float
@@ -89,4 +96,5 @@ def detect(fields, segment: float, step_deg: float = 1.0, chunk: int = 8, width:
             allc = np.concatenate(chords)
             band = BandWidth(float(np.median(allc)), allc, sum(min(f.nt, per) for f in fields))
             w = band.width
-    return DetectionResult(fit.angle_deg, fit.angle_err_deg, w, n_points, fit, curve, band, jk_err)
+    err = fit.angle_err_deg if not np.isfinite(jk_err) else max(fit.angle_err_deg, jk_err)
+    return DetectionResult(fit.angle_deg, float(err), w, n_points, fit, curve, band, float(jk_err))

@@ -1,0 +1,192 @@
+"""The ``sbopt detect`` command: ``sbopt detect FILE --segment L [--kernel W]``.
+
+Reads a gridded field (``.npz``) or particle data (CSV, ``.npz``, LAMMPS text
+dump), coarse-grains particles with a Gaussian kernel, computes ``C_I`` and
+prints (through the lead's ``cli.py``) the JSON
+``{"angle_deg", "angle_err_deg", "width", "n_points"}``; writes the intensity map
+and the ``C_I(alpha)`` curve as PNG figures into ``--out``.
+
+``cli.py`` wires it: ``add_parser(subparsers)`` registers ``detect`` with
+``set_defaults(func=run)``; ``run(args)`` returns the JSON-able dict and raises
+:class:`sbopt.errors.InputError` on bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+
+from sbopt.detection.detect import DetectionResult, detect
+from sbopt.detection.fields import FieldError, VelocityField, is_grid_npz, load_field_npz
+from sbopt.detection.intensity import shear_intensity
+from sbopt.detection.particles import (
+    ParticleError,
+    Particles,
+    coarse_grain,
+    coarse_grain_each,
+    read_lammps_dump,
+    read_particles_csv,
+    read_particles_npz,
+)
+from sbopt.errors import InputError
+
+__all__ = ["add_parser", "run", "load_input", "parse_snapshots", "write_figures"]
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register the ``detect`` sub-command on an ``argparse`` sub-parsers object."""
+    p = subparsers.add_parser(
+        "detect",
+        help="detect the shear-band angle and width in a velocity field or particle data",
+        description="Segment angular correlation C_I of the shear intensity |grad v|^2 "
+        "(Gaussian fit of its peak), band angle folded into (0, 90] degrees.",
+    )
+    p.add_argument("file", help="input: gridded .npz (x, y, vx, vy), particle .npz/.csv, or LAMMPS text dump")
+    p.add_argument("--segment", type=float, required=True, help="segment length L (units of the data)")
+    p.add_argument("--kernel", type=float, default=None,
+                   help="Gaussian coarse-graining width W (standard deviation, units of the data; "
+                   "particle data only; default: the mean particle diameter)")
+    p.add_argument("--spacing", type=float, default=None, help="coarse-graining grid spacing (default W/2)")
+    p.add_argument("--box", type=float, nargs=4, metavar=("X0", "X1", "Y0", "Y1"), default=None,
+                   help="box of the particle data (default: each frame's particle extent)")
+    p.add_argument("--format", choices=("auto", "npz", "csv", "lammps"), default="auto", help="input format")
+    p.add_argument("--snapshots", default=None, help="snapshot selection START:STOP[:STEP] (python slice)")
+    p.add_argument("--step", type=float, default=1.0, help="angle step in degrees (divides 180; default 1)")
+    p.add_argument("--out", default=".", help="directory for the figures (default: current directory)")
+    p.add_argument("--no-figures", action="store_true", help="do not write figures")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+    return p
+
+
+def parse_snapshots(text: str | None):
+    """``"a:b:c"`` -> ``slice(a, b, c)``; ``"7"`` -> ``[7]``; None -> all."""
+    if text is None:
+        return slice(None)
+    try:
+        parts = [int(p) if p.strip() else None for p in text.split(":")]
+    except ValueError:
+        raise InputError(f"--snapshots must be START:STOP[:STEP] or an index (integers), got {text!r}") from None
+    if len(parts) == 1:
+        return [parts[0]] if parts[0] is not None else slice(None)
+    if len(parts) > 3 or (len(parts) == 3 and parts[2] == 0):
+        raise InputError(f"--snapshots must be START:STOP[:STEP] with STEP != 0, got {text!r}")
+    return slice(*parts)
+
+
+def _format(path: Path, fmt: str) -> str:
+    if fmt != "auto":
+        return fmt
+    suf = path.suffix.lower()
+    if suf == ".npz":
+        return "npz"
+    if suf == ".csv":
+        return "csv"
+    try:
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            first = fh.readline()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
+    if first.startswith("ITEM: TIMESTEP"):
+        return "lammps"
+    raise InputError(f"{path}: cannot tell the format; use --format npz, csv or lammps")
+
+
+def load_input(path, fmt: str = "auto"):
+    """A :class:`VelocityField` (gridded ``.npz``) or :class:`Particles` from a file."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"FILE {path}: no such file")
+    fmt = _format(path, fmt)
+    if fmt == "npz":
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                grid = is_grid_npz(data)
+        except (OSError, ValueError) as exc:
+            raise InputError(f"{path}: cannot read as .npz ({exc})") from None
+        return load_field_npz(path) if grid else read_particles_npz(path)
+    if fmt == "csv":
+        return read_particles_csv(path)
+    return read_lammps_dump(path)
+
+
+def _fields(data, args) -> list[VelocityField]:
+    sel = parse_snapshots(getattr(args, "snapshots", None))
+    if isinstance(data, VelocityField):
+        try:
+            return [data.snapshots(sel)]
+        except IndexError:
+            raise FieldError(f"--snapshots {args.snapshots!r} is out of range (the field has {data.nt})") from None
+    try:
+        data = data.select(sel)
+    except IndexError:
+        raise ParticleError(f"--snapshots {args.snapshots!r} is out of range (the data has {data.nt})") from None
+    kernel = args.kernel
+    if kernel is None:
+        kernel = data.mean_diameter
+        if kernel is None:
+            raise ParticleError("--kernel is required for particle data without radii")
+    if not (math.isfinite(kernel) and kernel > 0):
+        raise ParticleError(f"--kernel must be a finite length > 0, got {kernel!r}")
+    spacing = getattr(args, "spacing", None)
+    if spacing is not None and not (math.isfinite(spacing) and spacing > 0):
+        raise ParticleError(f"--spacing must be a finite length > 0, got {spacing!r}")
+    box = getattr(args, "box", None)
+    if box is not None:
+        return [coarse_grain(Particles(data.frames, tuple(box)), kernel, spacing)]
+    if data.box is not None:
+        return [coarse_grain(data, kernel, spacing)]
+    return coarse_grain_each(data, kernel, spacing)
+
+
+def write_figures(result: DetectionResult, field: VelocityField, out: Path, stem: str) -> list[Path]:
+    """``<stem>_intensity.png`` (mean ``I`` over the snapshots) and ``<stem>_correlation.png``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / f"{stem}_intensity.png", out / f"{stem}_correlation.png"]
+    i_mean = shear_intensity(field.snapshots(slice(0, min(field.nt, 50)))).mean(axis=0)
+    fig, ax = plt.subplots(figsize=(5, 5 * field.ny / field.nx + 0.5))
+    x0, x1, y0, y1 = field.extent
+    im = ax.imshow(i_mean, origin="lower", extent=(x0, x1, y0, y1), cmap="magma", aspect="equal")
+    fig.colorbar(im, ax=ax, label=r"$I_{vg}=|\nabla v|^2$")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_title(f"local shear intensity (mean of {min(field.nt, 50)} snapshot(s))")
+    fig.tight_layout()
+    fig.savefig(paths[0], dpi=110)
+    plt.close(fig)
+
+    c = result.curve
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    ax.plot(c.folded_angles_deg, c.folded_values, "+", label=f"$C_I$, l = {c.segment:g}")
+    f = result.fit
+    if f.fit_ok:
+        a = np.linspace(0, 90, 361)
+        ax.plot(a, f.amplitude * np.exp(-((a - f.angle_deg) ** 2) / (2 * f.sigma_deg**2)), "-",
+                label=f"Gaussian fit: {f.angle_deg:.2f} $\\pm$ {result.angle_err_deg:.2f}$^\\circ$")
+    ax.set_xlabel(r"$\alpha$ (degrees, $\alpha$ and $180^\circ-\alpha$ folded)")
+    ax.set_ylabel(r"$C_I(\alpha, l)$")
+    ax.set_xlim(0, 90)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(paths[1], dpi=110)
+    plt.close(fig)
+    return paths
+
+
+def run(args) -> dict:
+    """Run ``detect`` for parsed ``args``; return ``{"angle_deg", "angle_err_deg", "width", "n_points"}``."""
+    data = load_input(args.file, getattr(args, "format", "auto"))
+    fields = _fields(data, args)
+    res = detect(fields, args.segment, step_deg=getattr(args, "step", 1.0),
+                 progress=False if getattr(args, "no_progress", False) else None)
+    if not getattr(args, "no_figures", False):
+        write_figures(res, fields[0], Path(getattr(args, "out", ".")), Path(args.file).stem)
+    return res.to_json()
