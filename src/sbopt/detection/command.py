@@ -169,7 +169,7 @@ def write_figures(result: DetectionResult, field: VelocityField, out: Path, stem
     f = result.fit
     if f.fit_ok:
         a = np.linspace(0, 90, 361)
-        ax.plot(a, f.amplitude * np.exp(-((a - f.angle_deg) ** 2) / (2 * f.sigma_deg**2)), "-",
+        ax.plot(a, f.model(a), "-",
                 label=f"Gaussian fit: {f.angle_deg:.2f} $\\pm$ {result.angle_err_deg:.2f}$^\\circ$")
     ax.set_xlabel(r"$\alpha$ (degrees, $\alpha$ and $180^\circ-\alpha$ folded)")
     ax.set_ylabel(r"$C_I(\alpha, l)$")

@@ -4,12 +4,15 @@ As in the paper (Fig. ICorr: "a Gaussian fit to the data for points
 ``C_I > 500``"), only the top of the peak is fitted: the contiguous points around
 the maximum with ``C_I >= base + threshold (max - base)`` (``base`` the smallest
 value of the curve, ``threshold = 0.5`` by default), and at least ``min_points``
-points (the maximum and its neighbours). The model is
-``A exp(-(alpha - alpha_0)^2 / (2 s^2))`` (:func:`scipy.optimize.curve_fit`).
+points (the maximum and its neighbours), with :func:`scipy.optimize.curve_fit`.
 
 The folded curve lives on ``[0, 90]`` degrees; for the fit it is continued by its
-symmetries (``C(-a) = C(a)``, ``C(90 + a) = C(90 - a)``) so that a peak at or near
-0 or 90 degrees is fitted like any other. The centre is folded back into ``[0, 90]``.
+symmetries (``C(-a) = C(a)``, ``C(90 + a) = C(90 - a)``) and the model is the
+folded Gaussian: ``A sum_k g(alpha - c_k)`` with ``g(u) = exp(-u^2 / (2 s^2))``
+over the images ``c_k = +-alpha_0 + 180 m`` of the centre. Far from 0 and 90
+degrees this is one Gaussian; near them, a band at 88 degrees and its mirror at
+92 degrees merge into one bump at 90 degrees, and the image model still recovers
+88 (a single Gaussian would say 90). The centre is folded back into ``[0, 90]``.
 
 Uncertainty. ``angle_err_deg`` is the standard error of ``alpha_0`` from the fit
 covariance, scaled by the residuals (``absolute_sigma=False``): it measures how
@@ -62,9 +65,17 @@ class PeakFit:
     n_fit: int
     fit_ok: bool
 
+    def model(self, angles_deg) -> np.ndarray:
+        """The fitted folded Gaussian on ``angles_deg`` (``amplitude`` is that of each image)."""
+        return _gauss(np.asarray(angles_deg, dtype=float), self.amplitude, self.angle_deg, self.sigma_deg)
+
 
 def _gauss(a, amp, a0, s):
-    return amp * np.exp(-((a - a0) ** 2) / (2.0 * s * s))
+    out = np.zeros_like(np.asarray(a, dtype=float))
+    for m in (-1, 0, 1, 2):
+        for c in (a0 + 180.0 * m, -a0 + 180.0 * m):
+            out = out + np.exp(-((a - c) ** 2) / (2.0 * s * s))
+    return amp * out
 
 
 def fit_peak(angles_deg, values, threshold: float = 0.5, min_points: int = 5) -> PeakFit:
@@ -111,10 +122,12 @@ def fit_peak(angles_deg, values, threshold: float = 0.5, min_points: int = 5) ->
     xs, ys = xs[good], ys[good]
     a_k = k * step
     s0 = max(step, 0.25 * (xs[-1] - xs[0]))
+    # at 0 or 90 the model is symmetric in alpha_0: start the fit just off the mirror line
+    a_start = a_k + 0.25 * step if k == 0 else (a_k - 0.25 * step if k == n else a_k)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", OptimizeWarning)
-            popt, pcov = curve_fit(_gauss, xs, ys, p0=(vmax, a_k, s0), maxfev=5000)
+            popt, pcov = curve_fit(_gauss, xs, ys, p0=(vmax, a_start, s0), maxfev=5000)
         amp, a0, s = popt
         err = float(np.sqrt(pcov[1, 1])) if np.all(np.isfinite(pcov)) else float("nan")
         fit_ok = bool(xs[0] - step <= a0 <= xs[-1] + step and amp > 0 and np.isfinite(err))

@@ -60,7 +60,7 @@ def _box(box) -> tuple[float, float]:
 
 
 def synthetic_field(domains, box, nx: int, ny: int, width: float, noise: float = 0.0,
-                    seed=None, nt: int = 1) -> VelocityField:
+                    seed=None, nt: int = 1, noise_width: float = 0.0) -> VelocityField:
     """A gridded field from rigid domains, smoothed across the bands, plus noise.
 
     Parameters
@@ -77,6 +77,12 @@ def synthetic_field(domains, box, nx: int, ny: int, width: float, noise: float =
     seed : int or numpy.random.Generator, optional
     nt : int
         Number of snapshots (the same layout, independent noise).
+    noise_width : float
+        If > 0, the noise is smoothed by a Gaussian of this standard deviation
+        (units of the box) and rescaled to standard deviation ``noise``: noise
+        correlated like that of a coarse-grained particle field. White noise
+        (``0``) makes ``C_I`` prefer the grid directions 0, 45 and 90 degrees,
+        because ``np.gradient`` correlates ``I`` along the grid axes.
 
     Grid points covered by no domain (outside all polygons) are an error.
     """
@@ -108,9 +114,19 @@ def synthetic_field(domains, box, nx: int, ny: int, width: float, noise: float =
         sig = (width / (lx / nx), width / (ly / ny))
         vx = gaussian_filter(vx, sigma=(sig[1], sig[0]), mode="nearest", truncate=5.0)
         vy = gaussian_filter(vy, sigma=(sig[1], sig[0]), mode="nearest", truncate=5.0)
+    if not (isinstance(noise_width, (int, float, np.floating)) and math.isfinite(noise_width) and noise_width >= 0):
+        raise SyntheticError(f"noise_width must be a finite number >= 0, got {noise_width!r}")
     rng = np.random.default_rng(seed)
-    vx = np.broadcast_to(vx, (nt, ny, nx)) + noise * rng.standard_normal((nt, ny, nx))
-    vy = np.broadcast_to(vy, (nt, ny, nx)) + noise * rng.standard_normal((nt, ny, nx))
+
+    def noise_field():
+        z = rng.standard_normal((nt, ny, nx))
+        if noise_width > 0:
+            z = gaussian_filter(z, sigma=(0, noise_width / (ly / ny), noise_width / (lx / nx)), mode="wrap")
+            z /= z.std()
+        return noise * z
+
+    vx = np.broadcast_to(vx, (nt, ny, nx)) + noise_field()
+    vy = np.broadcast_to(vy, (nt, ny, nx)) + noise_field()
     return VelocityField(x, y, vx, vy)
 
 
