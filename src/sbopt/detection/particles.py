@@ -9,9 +9,10 @@ deviation ``w`` (the ``kernel`` width, units of the data),
 
 The Gaussian factorises, ``phi = g(x) g(y)``, so on a grid both sums are exact
 matrix products ``G_y^T diag(m) G_x`` (no binning error, vectorised; cost
-``O(N nx ny)`` per snapshot). Where the mass density is below ``1e-6`` of its
-median the velocity is set from ``rho`` floored at that value (such points are
-outside the material; they do not occur inside a dense packing).
+``O(N nx ny)`` per snapshot). Where the mass density is below ``1e-9`` of its
+maximum the velocity is computed with ``rho`` floored at that value, so it tends
+to 0 there (such points are outside the material; they do not occur inside a
+dense packing).
 
 Masses: the ``mass`` column if given, else ``radius^2`` (discs of equal areal
 density), else 1.
@@ -325,7 +326,7 @@ def coarse_grain_frame(frame: ParticleFrame, kernel: float, x: np.ndarray, y: np
     rho = gy.T @ (m * gx)
     px = gy.T @ ((m * frame.vx[:, None]) * gx)
     py = gy.T @ ((m * frame.vy[:, None]) * gx)
-    floor = 1e-6 * float(np.median(rho)) if np.median(rho) > 0 else 1e-300
+    floor = 1e-9 * float(rho.max()) if rho.max() > 0 else 1e-300
     den = np.maximum(rho, floor)
     return rho, px / den, py / den
 

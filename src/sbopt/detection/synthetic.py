@@ -3,7 +3,7 @@ r"""Synthetic velocity fields from a layout of rigid domains, and particles samp
 :func:`synthetic_field` takes the domains of any band layout as
 ``[(shapely Polygon, (vx, vy)), ...]`` (the core model gives each domain's polygon
 and rigid velocity), rasterises the piecewise-constant velocity on a grid of cell
-centres, smooths it with a Gaussian of standard deviation ``width`` (so a jump
+centres (a point on a band gets the mean velocity of the domains that meet there), smooths it with a Gaussian of standard deviation ``width`` (so a jump
 ``dv`` becomes ``dv Phi(n / width)`` across a band) and adds white Gaussian
 noise of standard deviation ``noise`` to each component of each grid value.
 Near the walls the smoothing continues the edge values outward
@@ -98,18 +98,23 @@ def synthetic_field(domains, box, nx: int, ny: int, width: float, noise: float =
     x = (np.arange(nx) + 0.5) * lx / nx
     y = (np.arange(ny) + 0.5) * ly / ny
     X, Y = np.meshgrid(x, y)
-    vx = np.full((ny, nx), np.nan)
-    vy = np.full((ny, nx), np.nan)
+    sx = np.zeros((ny, nx))
+    sy = np.zeros((ny, nx))
+    cnt = np.zeros((ny, nx))
     for k, (poly, vel) in enumerate(domains):
         if not isinstance(poly, Polygon):
             raise SyntheticError(f"domains[{k}] must hold a shapely Polygon, got {type(poly).__name__}")
         ux, uy = (float(c) for c in vel)
-        inside = shapely.intersects_xy(poly, X, Y) & np.isnan(vx)
-        vx[inside], vy[inside] = ux, uy
-    if np.isnan(vx).any():
+        inside = shapely.intersects_xy(poly, X, Y)
+        sx[inside] += ux
+        sy[inside] += uy
+        cnt[inside] += 1
+    if np.any(cnt == 0):
         raise SyntheticError(
-            f"{int(np.isnan(vx).sum())} grid point(s) lie in no domain: the domains must cover the box"
+            f"{int((cnt == 0).sum())} grid point(s) lie in no domain: the domains must cover the box"
         )
+    # a grid point on a band (in several closed polygons) gets their mean velocity
+    vx, vy = sx / cnt, sy / cnt
     if width > 0:
         sig = (width / (lx / nx), width / (ly / ny))
         vx = gaussian_filter(vx, sigma=(sig[1], sig[0]), mode="nearest", truncate=5.0)

@@ -1,0 +1,98 @@
+"""The detect command, through run(args) and through a subprocess with a tiny argparse harness."""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from _detection_layouts import diagonal
+
+from sbopt.detection.command import add_parser, run
+from sbopt.detection.fields import save_field_npz
+from sbopt.detection.synthetic import synthetic_field
+from sbopt.errors import InputError
+
+ROOT = Path(__file__).resolve().parents[1]
+EXCERPT = ROOT / "tests" / "data" / "lammps_excerpt.dump"
+KEYS = {"angle_deg", "angle_err_deg", "width", "n_points"}
+HARNESS = """
+import argparse, json, sys
+from sbopt.detection.command import add_parser
+from sbopt.errors import InputError
+ap = argparse.ArgumentParser(prog="sbopt"); add_parser(ap.add_subparsers())
+a = ap.parse_args(sys.argv[1:])
+try:
+    print(json.dumps(a.func(a)))
+except InputError as exc:
+    print(f"sbopt: error: {exc}", file=sys.stderr); sys.exit(2)
+"""
+
+
+def _parse(argv):
+    ap = argparse.ArgumentParser()
+    add_parser(ap.add_subparsers())
+    return ap.parse_args(argv)
+
+
+@pytest.fixture(scope="module")
+def diag_npz(tmp_path_factory):
+    doms, expected = diagonal(2.0, 1.0)
+    path = tmp_path_factory.mktemp("d") / "diag.npz"
+    save_field_npz(path, synthetic_field(doms, (2.0, 1.0), 96, 48, 0.03, 0.0, seed=0, nt=2))
+    return path, expected
+
+
+def test_run_on_a_grid(diag_npz, tmp_path):
+    path, expected = diag_npz
+    out = run(_parse(["detect", str(path), "--segment", "0.25", "--out", str(tmp_path)]))
+    assert set(out) == KEYS
+    assert out["angle_deg"] == pytest.approx(expected, abs=0.5)
+    json.dumps(out)
+    for name in ("diag_intensity.png", "diag_correlation.png"):
+        assert (tmp_path / name).stat().st_size > 1000
+
+
+def test_run_on_lammps_excerpt(tmp_path):
+    out = run(_parse(["detect", str(EXCERPT), "--segment", "6", "--kernel", "1.5", "--out", str(tmp_path)]))
+    assert set(out) == KEYS and 0 <= out["angle_deg"] <= 90 and out["n_points"] > 0
+
+
+@pytest.mark.parametrize("argv, word", [
+    (["--segment", "0"], "segment must be a finite length > 0"),
+    (["--segment", "5"], "shorter than"),
+    (["--segment", "0.25", "--snapshots", "5:9"], "empty"),
+    (["--segment", "0.25", "--step", "7"], "step_deg"),
+])
+def test_bad_input_raises_input_error(diag_npz, tmp_path, argv, word):
+    path, _ = diag_npz
+    with pytest.raises(InputError, match=word):
+        run(_parse(["detect", str(path), "--no-figures", *argv]))
+
+
+def test_missing_file():
+    with pytest.raises(InputError, match="no such file"):
+        run(_parse(["detect", "/nonexistent/x.npz", "--segment", "1"]))
+
+
+def _sub(args, cwd):
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
+    return subprocess.run([sys.executable, "-c", HARNESS, "detect", *args], capture_output=True, text=True,
+                          env=env, cwd=cwd, timeout=120)
+
+
+def test_subprocess_json_and_errors(diag_npz, tmp_path):
+    path, expected = diag_npz
+    p = _sub([str(path), "--segment", "0.25", "--out", str(tmp_path)], tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout)["angle_deg"] == pytest.approx(expected, abs=0.5)
+    bad = tmp_path / "bad.npz"
+    vx = np.zeros((4, 5))
+    vx[1, 1] = np.nan
+    np.savez(bad, x=np.arange(5.0), y=np.arange(4.0), vx=vx, vy=np.zeros((4, 5)))
+    p = _sub([str(bad), "--segment", "2"], tmp_path)
+    assert p.returncode == 2 and p.stdout == ""
+    assert len(p.stderr.strip().splitlines()) == 1 and "field.vx must be finite" in p.stderr
