@@ -166,6 +166,9 @@ def main():
         "The trend with the settings (the angle grows with l and falls with the kernel) is the one the "
         "synthetic tests show when the high-intensity zones are not narrow compared with l: a bias "
         "towards 45 deg (docs/detection.md), so the detected value is more likely low than high. "
+        "The raw maximum of the curve is a single high point at exactly 45 deg, the grid-diagonal "
+        "artifact of the segment test (docs/detection.md); the fit of the whole top of the peak is "
+        "not driven by it. "
         "The stress ratio fluctuates strongly after the peak "
         f"(std {st['std']:.2f}), but its mean is well determined (standard error {st['se']:.3f}), "
         "so the prediction's uncertainty is small compared with the detection's.",
