@@ -1,0 +1,1 @@
+"""Shear-band detection from velocity fields (issue 7): see docs/detection.md."""
