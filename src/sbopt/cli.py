@@ -82,6 +82,21 @@ def cmd_evaluate(args) -> dict:
     return out
 
 
+def cmd_optimize(args) -> dict:
+    from sbopt.families.custom import free_vertex_family
+    from sbopt.nlp import FamilySolver
+
+    scene, bands = load_layout(args.file)
+    fam = free_vertex_family(bands, scene.box)
+    res = FamilySolver(fam).solve(scene, multistart=args.multistart, seed=args.seed)
+    out = {"scene": scene.to_dict()}
+    if res.check is not None and res.configuration is not None:
+        out.update(res.check.to_dict(res.configuration))
+    out["bands"] = [[list(p) for p in band] for band in fam.bands(res.theta, scene.box)]
+    out["solver"] = res.to_dict()
+    return out
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sbopt", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -94,6 +109,16 @@ def build_parser() -> argparse.ArgumentParser:
     e = sub.add_parser("evaluate", help="evaluate a band layout (JSON file with 'scene' and 'bands')")
     e.add_argument("file")
     e.set_defaults(func=cmd_evaluate)
+
+    o = sub.add_parser("optimize", help="minimise the dissipation over the free vertices of a layout (CasADi/IPOPT)")
+    o.add_argument("file", help="like 'evaluate'; a vertex may be {\"wall\": ..., \"at\": c, \"free\": true}")
+    o.add_argument("--multistart", type=int, default=0, help="extra random starts (default 0)")
+    o.add_argument("--seed", type=int, default=0, help="seed of the random starts")
+    o.set_defaults(func=cmd_optimize)
+
+    from sbopt.detection.command import add_parser as add_detect
+
+    add_detect(sub)
     return p
 
 

@@ -218,3 +218,14 @@ def sample_particles(field: VelocityField, n: int, seed=None, noise: float = 0.0
         vy = interp(field.vy[t]) + noise * rng.standard_normal(n)
         frames.append(ParticleFrame(px, py, vx, vy, radius=np.full(n, r), mass=np.ones(n), timestep=t))
     return Particles(tuple(frames), box=(x0, x1, y0, y1))
+
+
+def domains_from_evaluation(config, evaluation):
+    """``[(polygon, (vx, vy)), ...]`` of an evaluated layout, the input of :func:`synthetic_field`.
+
+    ``config`` is a :class:`sbopt.configuration.Configuration`, ``evaluation`` its
+    :class:`sbopt.evaluate.Evaluation` (admissible, so that velocities exist).
+    """
+    if evaluation.velocities is None:
+        raise InputError("the layout has no domain velocities (not kinematically admissible)")
+    return [(d.polygon, tuple(float(c) for c in evaluation.velocities[d.index])) for d in config.domains]

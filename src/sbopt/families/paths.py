@@ -36,8 +36,11 @@ _CORNER_MAPS = [
 ]
 
 
-def _positions(walls):
-    """Default start: the visits to one wall spread evenly along it, in order of visit."""
+def _positions(walls, closed=True):
+    """Default start. Open paths: the i-th of k vertices at (i + 1) / (k + 1) along its wall (a
+    zigzag with equal steps). Closed paths: the visits to one wall spread evenly along it."""
+    if not closed:
+        return tuple((i + 1) / (len(walls) + 1) for i in range(len(walls)))
     count = {w: walls.count(w) for w in set(walls)}
     seen = {w: 0 for w in count}
     out = []
@@ -86,7 +89,7 @@ def path_family(walls, start: str | None = None, end: str | None = None, margin:
     code = "-".join(_SHORT[w] for w in walls)
     name = f"path {code} (closed)" if closed else f"path {start}{'-' + code if code else ''}-{end}"
     n = len(walls)
-    return Family(name, "path", names, (margin,) * n, (1.0 - margin,) * n, _positions(walls), build,
+    return Family(name, "path", names, (margin,) * n, (1.0 - margin,) * n, _positions(walls, closed), build,
                   meta=(("walls", walls), ("start", start), ("end", end)))
 
 

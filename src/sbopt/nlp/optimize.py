@@ -70,6 +70,7 @@ class OptimizationResult:
     degenerate: bool = False
     notes: tuple[str, ...] = ()
     x: np.ndarray | None = field(repr=False, default=None)
+    boundary: tuple | None = field(repr=False, default=None)
 
     def value(self, name: str) -> np.ndarray:
         """``theta``, ``v`` (domain velocities, x/y interleaved), ``N``, ``Nc``, ``T``, ``slip``, ``angles``."""
@@ -153,6 +154,20 @@ class _Projection:
 
 def _signs(x: np.ndarray, tol: float) -> tuple[int, ...]:
     return tuple(int(s) for s in np.where(np.abs(x) <= tol, 0, np.sign(x)))
+
+
+def _merge_segments(bands, tol):
+    """Segments of the bands with zero-length and repeated ones removed (merged bands)."""
+    out, seen = [], set()
+    for band in bands:
+        for p, q in zip(band[:-1], band[1:]):
+            if np.hypot(q[0] - p[0], q[1] - p[1]) <= tol:
+                continue
+            key = frozenset((tuple(np.round(p, 9)), tuple(np.round(q, 9))))
+            if key not in seen:
+                seen.add(key)
+                out.append([tuple(p), tuple(q)])
+    return out
 
 
 class FamilySolver:
@@ -266,9 +281,20 @@ class FamilySolver:
             notes.append(f"the optimum does not rebuild: {exc}")
         if not preserved:
             notes.append("the optimum's layout is not the family's topology (bands merged or crossed)")
+        boundary = None
         if at_bound:
             notes.append("degenerate boundary solution: " + ", ".join(at_bound) + " at its bound "
                          "(a vertex ran into a corner or a cell vanished)")
+            near = 2 * max(np.max(lo), 1.0 - np.min(hi), 1e-7) if fam.n_params else 0.0
+            snapped = np.where(theta <= near, 0.0, np.where(theta >= 1.0 - near, 1.0, theta))
+            try:
+                bcfg = Configuration.from_bands(box, _merge_segments(fam.bands(snapped, box), box.size * 1e-9))
+                bev = evaluate(scene, bcfg)
+                boundary = (bcfg, bev)
+                notes.append(f"moved into the corners it becomes a layout of {len(bcfg.domains)} domains and "
+                             f"{len(bcfg.segments)} segment(s), e = {bev.dissipation}")
+            except ConfigurationError as exc:
+                notes.append(f"moved into the corner it is no valid layout ({exc})")
         success = raw["success"] and raw["violation"] <= 1e-8
         if check is not None and check.realizable and success:
             if abs(check.dissipation - raw["e"]) > 1e-6 * max(1.0, abs(raw["e"])):
@@ -279,6 +305,7 @@ class FamilySolver:
             dissipation=raw["e"], stress_ratio=1.0 + raw["e"], stress_ratio_walls=raw["sigma_yy"] / scene.sigma_xx,
             n_vars=nlp.n_vars, n_cons=nlp.n_cons, values=values, check=check, configuration=cfg,
             topology_preserved=preserved, degenerate=bool(at_bound) or not preserved, notes=tuple(notes), x=x,
+            boundary=boundary,
         )
 
 

@@ -11,8 +11,12 @@ evaluator), the slip of every band and sliding wall contact of the fixed sign of
 the mechanism (sticking contacts: zero slip), ``N >= 0`` (bounds), friction cones,
 ``sin(alpha) - mu cos(alpha) >= margin`` on sliding segments (``alpha > phi``), and
 the family's own conditions (bounds keep vertices a margin away from corners).
-Objective: ``e = Edot / (|eps| sigma_xx V)`` with the slip signs fixed, so it is
-smooth (no ``|dv|``).
+Objective: ``e = Edot / (|eps| sigma_xx V)``. On the feasible set the energy balance
+makes it equal to ``sigma_yy / sigma_xx - 1`` (wall power = dissipation), which is linear
+in the forces; that form is the default (``objective="stress"``): it converges where the
+bilinear ``sum mu N s dv`` stalls on degenerate, flat minima (a lattice's cell heights).
+``objective="dissipation"`` uses ``Edot`` with the slip signs fixed (smooth, no ``|dv|``).
+Both values are reported for every solution and must agree (a test).
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ IPOPT_OPTIONS = {
     "ipopt.tol": 1e-12,
     "ipopt.constr_viol_tol": 1e-12,
     "ipopt.max_iter": 1000,
+    "show_eval_warnings": False,
 }
 
 #: The NLP's first pass uses a quasi-Newton Hessian (robust on these degenerate problems: flat
@@ -70,6 +75,8 @@ def independent_rows(G, x, p, lbg, ubg, x_ref, p_ref, tol: float = 1e-9) -> np.n
     keep_eq = eq
     if len(eq):
         J = np.asarray(ca.Function("J", [x, p], [ca.jacobian(G, x)])(x_ref, p_ref))[eq]
+        if not np.all(np.isfinite(J)):
+            raise RuntimeError("the constraints are not finite at the reference point (degenerate geometry)")
         _, R, piv = scipy.linalg.qr(J.T, pivoting=True, mode="economic")
         d = np.abs(np.diag(R)) if R.size else np.zeros(0)
         rank = int(np.sum(d > tol * max(1.0, d.max() if d.size else 1.0)))
@@ -91,7 +98,8 @@ class FamilyNLP:
     """
 
     def __init__(self, family: Family, reference: Configuration, mechanism: Mechanism,
-                 x_ref: np.ndarray, p_ref: np.ndarray, angle_margin: float = 1e-6, options: dict | None = None):
+                 x_ref: np.ndarray, p_ref: np.ndarray, angle_margin: float = 1e-6, options: dict | None = None,
+                 objective: str = "stress"):
         self.family, self.reference, self.mechanism = family, reference, mechanism
         topo = reference.topology
         p = ca.SX.sym("p", 5)
@@ -180,28 +188,40 @@ class FamilyNLP:
         self.lbx, self.ubx = lbx, ubx
         opts = dict(IPOPT_OPTIONS)
         opts.update(options or {})
-        self._problem = {"x": x, "p": p, "f": e, "g": G}
+        self._problem = {"x": x, "p": p, "f": (sigma_yy / sxx - 1.0) if objective == "stress" else e, "g": G}
         self._opts = opts
         self.solver = ca.nlpsol("sbopt_" + family.kind, "ipopt", self._problem, {**LBFGS, **opts})
         self._exact = None
         self._aux = ca.Function("aux", [x, p], [e, sigma_yy, dv, w, ca.vertcat(*[ca.atan2(ca.fabs(t[1]), ca.fabs(t[0])) for t in geo.tangents])])
 
-    def solve(self, scene: Scene, x0: np.ndarray, rounds: int = 3) -> dict:
+    def solve(self, scene: Scene, x0: np.ndarray, rounds: int = 3, polish: bool = True) -> dict:
         """Solve from ``x0``; up to ``rounds`` passes (quasi-Newton, exact Hessian, ...) until IPOPT
         reports full convergence."""
         p = scene_parameters(scene)
         x = np.clip(np.asarray(x0, float), self.lbx, self.ubx)
-        iters, t = 0, 0.0
+        import time
+
+        iters, t0 = 0, time.perf_counter()
+        lam = {}
         for k in range(rounds):
             solver = self.solver if k % 2 == 0 else self._exact_solver()
-            sol = solver(x0=x, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+            sol = solver(x0=x, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg, **lam)
             stats = solver.stats()
             iters += int(stats.get("iter_count", 0))
-            t += float(stats.get("t_wall_total", 0.0))
             x = np.asarray(sol["x"]).ravel()
+            lam = {"lam_x0": sol["lam_x"], "lam_g0": sol["lam_g"]}
             if stats.get("return_status") == "Solve_Succeeded":
                 break
-        stats = dict(stats, iter_count=iters, t_wall_total=t, rounds=k + 1)
+        if polish and stats.get("return_status") == "Solve_Succeeded" and k % 2 == 0:
+            # Newton polish with the exact Hessian from the converged point: flat minima (a
+            # lattice's cell heights) are resolved to the angle accuracy the tests ask for
+            sol2 = self._exact_solver(warm=True)(x0=x, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg,
+                                                 ubg=self.ubg, **lam)
+            st2 = self._exact_solver(warm=True).stats()
+            iters += int(st2.get("iter_count", 0))
+            if st2.get("return_status") == "Solve_Succeeded":
+                x = np.asarray(sol2["x"]).ravel()
+        stats = dict(stats, iter_count=iters, t_wall_total=time.perf_counter() - t0, rounds=k + 1)
         e, syy, dv, w, ang = (np.asarray(a).ravel() for a in self._aux(x, p))
         gval = np.asarray(self._g_all(x, p)).ravel()
         viol = float(np.max(np.concatenate([[0.0], self._lbg_all - gval, gval - self._ubg_all])))
@@ -212,7 +232,13 @@ class FamilyNLP:
             "violation": viol, "rounds": stats["rounds"],
         }
 
-    def _exact_solver(self):
+    def _exact_solver(self, warm: bool = False):
         if self._exact is None:
-            self._exact = ca.nlpsol("sbopt_exact_" + self.family.kind, "ipopt", self._problem, self._opts)
-        return self._exact
+            self._exact = {}
+        if warm not in self._exact:
+            opts = dict(self._opts)
+            if warm:
+                opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-10,
+                             "ipopt.warm_start_bound_push": 1e-12, "ipopt.warm_start_mult_bound_push": 1e-12})
+            self._exact[warm] = ca.nlpsol(f"sbopt_exact_{self.family.kind}_{int(warm)}", "ipopt", self._problem, opts)
+        return self._exact[warm]

@@ -1,0 +1,172 @@
+"""The CasADi NLP per family, against the paper's closed forms, brute force and the evaluator."""
+
+import math
+
+import numpy as np
+import pytest
+
+from sbopt import theory
+from sbopt.evaluate import evaluate
+from sbopt.families import diagonal, lattice, mirrored, path_family, x_pattern
+from sbopt.nlp import FamilySolver
+from sbopt.scene import Scene
+
+LAMBDA = path_family(("top",), "BL", "BR")  # corner, one reflection at the top, corner
+
+
+def _check_against_evaluator(res, scene):
+    # each result is checked by the evaluator at theta*: same e, same s, admissible, realizable
+    ev = res.check
+    assert ev is not None and ev.admissible and ev.realizable
+    assert ev.dissipation == pytest.approx(res.dissipation, rel=1e-8, abs=1e-12)
+    assert ev.stress_ratio == pytest.approx(res.stress_ratio, rel=1e-8)
+    assert res.stress_ratio_walls == pytest.approx(res.stress_ratio, rel=1e-8)  # identity inside the NLP
+    assert res.topology_preserved
+
+
+@pytest.mark.parametrize("mu", [0.05, 0.1, 0.3, 0.8])  # mu = 0: e = 0 everywhere, no angle is selected
+@pytest.mark.parametrize("start", [0.15, 0.5, 0.9])
+def test_lambda_reaches_alpha_mc(mu, start):
+    # tan(beta) = tan(alpha_MC) / 2: the reflection at the midpoint makes both segments alpha_MC,
+    # the optimum of e_d (paper); the NLP must find it from any start
+    a = theory.alpha_mc(mu)
+    sc = Scene.from_aspect(math.tan(a) / 2, mu=mu)
+    res = FamilySolver(LAMBDA).solve(sc, theta0=[start])
+    assert res.success
+    assert np.max(np.abs(res.angles - a)) < 1e-8
+    assert res.dissipation == pytest.approx(theory.diagonal_dissipation(a, mu), rel=1e-10, abs=1e-14)
+    _check_against_evaluator(res, sc)
+
+
+@pytest.mark.parametrize("q, r", [(2, 1), (1, 2), (3, 2), (2, 3)])
+def test_lattice_at_exact_ratio_finds_uniform_cells_at_alpha_mc(q, r):
+    # tan(alpha_MC) / tan(beta) = q / r: the uniform lattice has all bands at alpha_MC (paper)
+    mu = 0.3
+    a = theory.alpha_mc(mu)
+    sc = Scene.from_aspect(math.tan(a) * r / q, mu=mu)
+    fam = lattice(q, r)
+    # the family is not convex in theta: the default start (uniform) and two random starts
+    res = FamilySolver(fam).solve(sc, multistart=2, seed=3)
+    assert res.success
+    assert np.max(np.abs(res.angles - a)) < 1e-8
+    assert res.value("theta")[: q - 1] == pytest.approx([1 / q] * (q - 1), abs=1e-8)
+    assert res.value("theta")[q - 1 : q + r - 2] == pytest.approx([1 / r] * (r - 1), abs=1e-8)
+    assert res.dissipation == pytest.approx(theory.diagonal_dissipation(a, mu), rel=1e-9)
+    _check_against_evaluator(res, sc)
+
+
+def test_lattice_with_angle_fixed_by_box_finds_uniform_cells():
+    # any aspect ratio: the cells' angle is atan((q/r) tan beta) (conventions) and the best
+    # widths are uniform; compare with the closed form at that angle
+    sc = Scene.from_aspect(0.9, mu=0.3)
+    res = FamilySolver(lattice(3, 2)).solve(sc, theta0=[0.2, 0.5, 0.3, 0.3])
+    assert res.success
+    assert res.value("theta")[:3] == pytest.approx([1 / 3, 1 / 3, 1 / 2], abs=1e-7)
+    assert res.dissipation == pytest.approx(theory.diagonal_dissipation(math.atan(1.5 * 0.9), 0.3), rel=1e-9)
+
+
+def test_zigzag_finds_equal_spacing_and_beats_brute_force():
+    # corner-to-corner zigzag BL -> top -> bottom -> TR with free reflection points:
+    # second method: a brute-force scan of the evaluator over the admissible points
+    sc = Scene.from_aspect(1.1, mu=0.3)
+    fam = path_family(("top", "bottom"), "BL", "TR")
+    res = FamilySolver(fam).solve(sc, theta0=[0.2, 0.3])
+    assert res.value("theta") == pytest.approx([1 / 3, 2 / 3], abs=1e-7)
+    best = np.inf
+    for t1 in np.linspace(0.05, 0.95, 19):
+        for t2 in np.linspace(0.05, 0.95, 19):
+            ev = evaluate(sc, fam.configuration([t1, t2], sc.box))
+            if ev.realizable:
+                best = min(best, ev.dissipation)
+    assert res.dissipation <= best + 1e-12
+    # equal spacing: three segments at atan(3 tan beta) (the lattice 3 x 1 angle)
+    assert res.dissipation == pytest.approx(theory.diagonal_dissipation(math.atan(3 * 1.1), 0.3), rel=1e-9)
+
+
+def test_frictional_x_matches_paper_and_families_differ():
+    # paper: with wall friction the X keeps e = s(beta) - 1; other families pay for wall slip
+    sc = Scene.from_aspect(1.2, mu=0.226, wall_friction=0.12)
+    x = FamilySolver(x_pattern()).solve(sc)
+    assert x.success
+    assert x.dissipation == pytest.approx(theory.x_stress_ratio(1.2, 0.226) - 1, rel=1e-10)
+    _check_against_evaluator(x, sc)
+    d = FamilySolver(diagonal()).solve(sc)
+    cell = FamilySolver(path_family(("bottom", "right", "top", "left"))).solve(sc)
+    assert d.dissipation > x.dissipation + 1e-3 and cell.dissipation > x.dissipation + 1e-3
+
+
+def test_model_only_what_the_scene_needs():
+    # no wall-friction variables when mu_w = 0; static friction only where contacts stick
+    fl = FamilySolver(x_pattern()).solve(Scene.from_aspect(1.0, mu=0.3))
+    fr = FamilySolver(x_pattern()).solve(Scene.from_aspect(1.0, mu=0.3, wall_friction=0.1))
+    assert fl.value("T").size == 0
+    assert fr.value("T").size == 4  # the X sticks on all four walls
+    assert fl.n_vars < fr.n_vars
+
+
+def test_one_solver_serves_a_sweep_with_warm_start():
+    solver = FamilySolver(LAMBDA)
+    prev = None
+    mu = 0.3
+    for t in (0.5, 0.6, 0.7):
+        sc = Scene.from_aspect(t, mu=mu)
+        prev = solver.solve(sc, warm=prev)
+        # optimum of the Lambda: symmetric by the mirror symmetry of the box
+        assert prev.value("theta")[0] == pytest.approx(0.5, abs=1e-8)
+        assert prev.dissipation == pytest.approx(theory.diagonal_dissipation(math.atan(2 * t), mu), rel=1e-9)
+    assert len(solver._nlps) == 1  # compiled once
+
+
+def test_vertices_running_into_corners_are_reported_and_handed_on():
+    # hard case: the closed path bottom-right-left-top with frictional walls lowers its
+    # dissipation by pushing its vertices into the corners, where its two bands merge into the
+    # falling diagonal. The result must say so, and hand on the diagonal, whose e is the
+    # derivation of test_evaluate._diagonal_with_wall_friction (mirror image: same value).
+    from test_evaluate import _diagonal_with_wall_friction
+
+    sc = Scene.from_aspect(1.4, mu=0.3, wall_friction=0.2)
+    res = FamilySolver(path_family(("bottom", "right", "left", "top"))).solve(sc)
+    assert res.degenerate and any("degenerate boundary" in n for n in res.notes)
+    bcfg, bev = res.boundary
+    assert len(bcfg.segments) == 1 and len(bcfg.domains) == 2
+    e_diag, _ = _diagonal_with_wall_friction(1.4, 0.3, 0.2)
+    assert bev.dissipation == pytest.approx(e_diag, rel=1e-9)
+    # the margin keeps the vertices 1e-3 from the corners: the NLP's e is just above the limit
+    assert e_diag <= res.dissipation <= e_diag * (1 + 1e-4)
+
+
+def test_mirrored_family_and_multistart_are_reproducible():
+    # a pattern with its mirror image (paper); the same seed gives the same answer
+    sc = Scene.from_aspect(0.8, mu=0.2)
+    fam = mirrored(path_family(("top", "bottom"), "BL", "TR"))
+    r1 = FamilySolver(fam).solve(sc, multistart=2, seed=7)
+    r2 = FamilySolver(fam).solve(sc, multistart=2, seed=7)
+    assert r1.dissipation == r2.dissipation and np.array_equal(r1.theta, r2.theta)
+    if r1.check is not None and r1.check.realizable:
+        _check_against_evaluator(r1, sc)
+
+
+@pytest.mark.parametrize("t", [0.05, 0.2, 5.0, 20.0])
+def test_very_flat_and_very_tall_boxes(t):
+    # hard case: tan(beta) from 0.05 to 20; the diagonal has the closed form e_d(beta) where realizable
+    mu = 0.02
+    sc = Scene.from_aspect(t, mu=mu)
+    res = FamilySolver(diagonal()).solve(sc)
+    assert res.success
+    assert res.dissipation == pytest.approx(theory.diagonal_dissipation(math.atan(t), mu), rel=1e-8)
+
+
+def test_phi_close_to_alpha():
+    # hard case: mu large, steep bands: alpha_MC - phi = pi/4 - phi/2 is small
+    mu = 2.0
+    a = theory.alpha_mc(mu)
+    sc = Scene.from_aspect(math.tan(a) / 2, mu=mu)
+    res = FamilySolver(LAMBDA).solve(sc, theta0=[0.3])
+    assert np.max(np.abs(res.angles - a)) < 1e-8
+    assert res.dissipation == pytest.approx(theory.diagonal_dissipation(a, mu), rel=1e-9)
+
+
+def test_mu_to_zero():
+    sc = Scene.from_aspect(0.5, mu=1e-9)
+    res = FamilySolver(LAMBDA).solve(sc, theta0=[0.3])
+    assert res.success and res.dissipation >= 0 and res.dissipation < 1e-7
