@@ -35,8 +35,8 @@ def lattice(q: int, r: int, margin: float = CORNER_MARGIN) -> Family:
     >>> fam = lattice(2, 1)
     >>> fam.param_names
     ('w1', 'a')
-    >>> len(fam.configuration(fam.theta0, Box(2.0, 1.0)).domains)
-    9
+    >>> len(fam.configuration(fam.theta0, Box(2.0, 1.0)).domains)  # 2 diamonds, 2 half, 4 corners
+    8
     """
     if int(q) != q or int(r) != r or q < 1 or r < 1:
         raise ValueError(f"lattice: q and r must be integers >= 1, got {q!r}, {r!r}")
