@@ -13,6 +13,8 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
+import numpy as np
+
 from sbopt.errors import InputError
 
 __all__ = ["main", "build_parser"]
@@ -97,6 +99,45 @@ def cmd_optimize(args) -> dict:
     return out
 
 
+def _scene_from_args(args):
+    from sbopt.scene import Scene
+
+    return Scene.from_aspect(args.aspect, mu=args.mu, wall_friction=args.wall_friction)
+
+
+def cmd_rank(args) -> dict:
+    from sbopt.ranking import rank
+
+    for name in ("max_cells", "max_reflections", "top"):
+        v = getattr(args, name)
+        if v is not None and v < (1 if name == "top" else 0):
+            raise InputError(f"--{name.replace('_', '-')} must be >= {1 if name == 'top' else 0}, got {v}")
+    r = rank(_scene_from_args(args), max_cells=args.max_cells, max_reflections=args.max_reflections,
+             progress=sys.stderr.isatty())
+    return r.to_dict(top=args.top)
+
+
+def cmd_catalogue(args) -> dict:
+    from sbopt.catalogue import parse_range, sweep, write_catalogue
+    from sbopt.scene import Scene
+
+    p = Path(args.scene)
+    if not p.is_file():
+        raise InputError(f"{args.scene}: no such file")
+    base = Scene.from_toml(p)
+    aspects = parse_range(args.aspect_range, "--aspect-range")
+    if np.any(aspects <= 0):
+        raise InputError(f"--aspect-range must be > 0, got {args.aspect_range}")
+    mus = parse_range(args.mu_range, "--mu-range") if args.mu_range else None
+    mws = parse_range(args.wall_friction_range, "--wall-friction-range") if args.wall_friction_range else None
+    cat = sweep(base, aspects, mus, mws, max_cells=args.max_cells, max_reflections=args.max_reflections,
+                workers=args.workers, scheduler=args.scheduler, progress=sys.stderr.isatty())
+    paths = write_catalogue(cat, args.out)
+    best = [{"aspect": r.scene.box.aspect, "mu": r.scene.mu, "wall_friction": r.scene.wall_friction,
+             "optimum": r.optimum} for r in cat.rankings]
+    return {"files": {k: str(v) for k, v in paths.items()}, "scenes": len(cat.rankings), "optima": best}
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sbopt", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -115,6 +156,27 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--multistart", type=int, default=0, help="extra random starts (default 0)")
     o.add_argument("--seed", type=int, default=0, help="seed of the random starts")
     o.set_defaults(func=cmd_optimize)
+
+    r = sub.add_parser("rank", help="rank the optimal configurations of every family for one scene")
+    r.add_argument("--aspect", type=_finite("--aspect"), required=True, help="tan(beta) = Ly / Lx (> 0)")
+    r.add_argument("--mu", type=_finite("--mu"), required=True)
+    r.add_argument("--wall-friction", type=_finite("--wall-friction"), default=0.0)
+    r.add_argument("--max-cells", type=int, default=4, help="lattices q x r with q, r <= N (default 4)")
+    r.add_argument("--max-reflections", type=int, default=3, help="reflecting paths up to K vertices (default 3)")
+    r.add_argument("--top", type=int, default=None, help="print only the best N configurations")
+    r.set_defaults(func=cmd_rank)
+
+    c = sub.add_parser("catalogue", help="a sweep of rankings over aspect ratios (and mu, mu_w): JSON, CSV, figures")
+    c.add_argument("scene", help="scene TOML (models/scenes/...)")
+    c.add_argument("--aspect-range", required=True, help="A:B:N")
+    c.add_argument("--mu-range", help="A:B:N (default: the scene's mu)")
+    c.add_argument("--wall-friction-range", help="A:B:N (default: the scene's mu_w)")
+    c.add_argument("--out", required=True, help="output directory")
+    c.add_argument("--max-cells", type=int, default=3)
+    c.add_argument("--max-reflections", type=int, default=2)
+    c.add_argument("--workers", type=int, default=None, help="local processes (default: all cores; 1: serial)")
+    c.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
+    c.set_defaults(func=cmd_catalogue)
 
     from sbopt.detection.command import add_parser as add_detect
 

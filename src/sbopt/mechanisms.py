@@ -111,6 +111,25 @@ def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096) -> lis
                 allowed.append(options)
     if not rows:
         return [v0]
+    # identical hyperplanes (the segments of one straight band often share their slip) are one
+    # hyperplane; proportional ones with the opposite orientation too
+    uniq, uniq_allowed = [], []
+    for (g, c0), opts in zip(rows, allowed):
+        scale_ = np.linalg.norm(g)
+        gn, cn = g / scale_, c0 / scale_
+        for j, (h, d) in enumerate(uniq):
+            for sgn in (1.0, -1.0):
+                if np.allclose(sgn * gn, h, atol=1e-10) and abs(sgn * cn - d) <= 1e-10 * max(1.0, abs(d)):
+                    uniq_allowed[j] = tuple(o for o in uniq_allowed[j] if sgn * o in opts) or uniq_allowed[j]
+                    break
+            else:
+                continue
+            break
+        else:
+            uniq.append((gn, cn))
+            uniq_allowed.append(opts)
+    allowed = uniq_allowed
+    rows = uniq
     G = np.array([r[0] for r in rows])
     c = np.array([r[1] for r in rows])
     scale = max(zero_tol * 1e9, np.max(np.abs(c)), 1e-300)

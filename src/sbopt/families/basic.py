@@ -13,7 +13,8 @@ def diagonal(rising: bool = True) -> Family:
         build = lambda th, Lx, Ly: [[(0.0, 0.0), (Lx, Ly)]]  # noqa: E731
     else:
         build = lambda th, Lx, Ly: [[(0.0, Ly), (Lx, 0.0)]]  # noqa: E731
-    return Family("diagonal" if rising else "diagonal (falling)", "diagonal", (), (), (), (), build)
+    return Family("diagonal" if rising else "diagonal (falling)", "diagonal", (), (), (), (), build,
+                  meta=(("rising", rising),))
 
 
 def x_pattern() -> Family:
@@ -30,5 +31,5 @@ def mirrored(family: Family) -> Family:
 
     return Family(
         f"{family.name} + mirror", "mirrored", family.param_names, family.lower, family.upper,
-        family.theta0, build, family.constraints, (("base", family.name),),
+        family.theta0, build, family.constraints, (("base", family),),
     )

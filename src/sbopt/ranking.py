@@ -1,0 +1,260 @@
+"""Ranking: solve every family of a scene, sort by dissipation, group equal optima into classes.
+
+Classes: results are sorted by ``e``; a result joins the current class when its ``e`` is
+within ``atol + rtol * |e_first|`` of the class's first (lowest) member, so that a class
+never drifts. Defaults ``rtol = 1e-7``, ``atol = 1e-10``: the NLP reaches ``e`` to about
+1e-10 and distinct patterns of the paper differ by far more (documented in
+``docs/ranking.md``). Only realizable results are ranked; the others are counted.
+
+Examples
+--------
+>>> import math
+>>> from sbopt.scene import Scene
+>>> from sbopt import theory
+>>> sc = Scene.from_aspect(math.tan(theory.alpha_mc(0.3)), mu=0.3)
+>>> r = rank(sc, max_cells=2, max_reflections=1, progress=False)
+>>> best = r.classes[0]
+>>> math.isclose(best.dissipation, theory.diagonal_dissipation(theory.alpha_mc(0.3), 0.3), rel_tol=1e-9)
+True
+>>> r.optimum["unique"]   # frictionless walls: the diagonal, the 1x1 cell, X, 2x2 ... all tie
+False
+>>> r.optimum["flat_params"]["lattice 1x1 (a=0.5)"]   # the cell's reflection point is free (paper)
+['a']
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+from sbopt.errors import InputError
+from sbopt.families import Family, diagonal, lattice, mirrored, reflecting_paths, x_pattern
+from sbopt.families.spec import family_spec
+from sbopt.nlp import FamilySolver, OptimizationResult
+from sbopt.scene import Scene
+
+__all__ = ["RankedConfiguration", "OptimumClass", "Ranking", "generate_families", "rank", "group_classes",
+           "RTOL", "ATOL"]
+
+RTOL, ATOL = 1e-7, 1e-10
+
+_SOLVERS: dict[str, FamilySolver] = {}  # process-local cache: one compiled solver per family
+
+
+def _solver(family: Family) -> FamilySolver:
+    if family.name not in _SOLVERS:
+        _SOLVERS[family.name] = FamilySolver(family)
+    return _SOLVERS[family.name]
+
+
+@dataclass(frozen=True)
+class RankedConfiguration:
+    """One family's optimum in the ranking."""
+
+    family: str
+    spec: dict
+    label: str
+    params: tuple[float, ...]
+    angles_deg: tuple[float, ...]
+    dissipation: float
+    stress_ratio: float
+    realizable: bool
+    class_id: int
+    degenerate: bool = False
+    nlp: dict = field(default_factory=dict)
+    aliases: tuple[str, ...] = ()
+    flat_params: tuple[str, ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"family": self.family, "spec": self.spec, "label": self.label, "params": list(self.params),
+                "angles_deg": list(self.angles_deg), "dissipation": self.dissipation,
+                "stress_ratio": self.stress_ratio, "realizable": self.realizable, "class": self.class_id,
+                "degenerate": self.degenerate, "nlp": self.nlp, "aliases": list(self.aliases),
+                "flat_params": list(self.flat_params)}
+
+    @classmethod
+    def from_dict(cls, d) -> "RankedConfiguration":
+        return cls(d["family"], d["spec"], d["label"], tuple(d["params"]), tuple(d["angles_deg"]),
+                   float(d["dissipation"]), float(d["stress_ratio"]), bool(d["realizable"]), int(d["class"]),
+                   bool(d.get("degenerate", False)), dict(d.get("nlp", {})), tuple(d.get("aliases", ())),
+                   tuple(d.get("flat_params", ())))
+
+
+@dataclass(frozen=True)
+class OptimumClass:
+    id: int
+    dissipation: float
+    stress_ratio: float
+    members: tuple[int, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"id": self.id, "dissipation": self.dissipation, "stress_ratio": self.stress_ratio,
+                "members": list(self.members)}
+
+
+@dataclass(frozen=True)
+class Ranking:
+    """Configurations best first, their classes, and the optimum (unique? margin to the runner-up)."""
+
+    scene: Scene
+    configurations: tuple[RankedConfiguration, ...]
+    classes: tuple[OptimumClass, ...]
+    optimum: dict
+    limits: dict
+    failed: int
+
+    def to_dict(self, top: int | None = None) -> dict[str, Any]:
+        confs = self.configurations if top is None else self.configurations[:top]
+        return {"scene": self.scene.to_dict(), "limits": self.limits,
+                "configurations": [c.to_dict() for c in confs],
+                "classes": [c.to_dict() for c in self.classes if top is None or min(c.members) < top],
+                "optimum": self.optimum, "failed": self.failed}
+
+    @classmethod
+    def from_dict(cls, d) -> "Ranking":
+        return cls(Scene.from_dict(d["scene"]), tuple(RankedConfiguration.from_dict(c) for c in d["configurations"]),
+                   tuple(OptimumClass(c["id"], c["dissipation"], c["stress_ratio"], tuple(c["members"]))
+                         for c in d["classes"]), dict(d["optimum"]), dict(d["limits"]), int(d.get("failed", 0)))
+
+
+def generate_families(max_cells: int = 4, max_reflections: int = 3, mirrors: bool = True) -> list[Family]:
+    """The diagonal, the X, every q x r lattice with q, r <= max_cells, the reflecting paths up to
+    ``max_reflections`` and (``mirrors``) each open path with its mirror image."""
+    for name, v in (("max_cells", max_cells), ("max_reflections", max_reflections)):
+        if isinstance(v, bool) or int(v) != v or v < 0:
+            raise InputError(f"{name} must be an integer >= 0, got {v!r}")
+    fams: list[Family] = [x_pattern()]
+    fams += [lattice(q, r) for q in range(1, max_cells + 1) for r in range(1, max_cells + 1)]
+    paths = list(reflecting_paths(max_reflections))
+    fams += paths
+    if mirrors:
+        fams += [mirrored(p) for p in paths if dict(p.meta).get("start") is not None and p.n_params]
+    if not any(f.kind == "diagonal" for f in fams):  # pragma: no cover - paths include it
+        fams.append(diagonal())
+    return fams
+
+
+def group_classes(values: Sequence[float], rtol: float = RTOL, atol: float = ATOL) -> list[list[int]]:
+    """Group sorted ``values`` into classes (indices), each within tolerance of its first member.
+
+    >>> group_classes([1.0, 1.0 + 1e-12, 1.5, 2.0, 2.0])
+    [[0, 1], [2], [3, 4]]
+    """
+    classes: list[list[int]] = []
+    for i, v in enumerate(values):
+        if classes and abs(v - values[classes[-1][0]]) <= atol + rtol * abs(values[classes[-1][0]]):
+            classes[-1].append(i)
+        else:
+            classes.append([i])
+    return classes
+
+
+def _solve_all(scene: Scene, families: Iterable[Family], progress: bool) -> tuple[list[tuple[Family, OptimizationResult]], int]:
+    fams = list(families)
+    it = fams
+    if progress:
+        from tqdm.auto import tqdm
+
+        it = tqdm(fams, desc="families", leave=False)
+    out, failed = [], 0
+    for fam in it:
+        try:
+            res = _solver(fam).solve(scene)
+        except RuntimeError:
+            failed += 1
+            continue
+        if res.success and res.check is not None and res.check.realizable:
+            out.append((fam, res))
+        else:
+            failed += 1
+    return out, failed
+
+
+def flat_parameters(family: Family, theta, scene: Scene, e: float, delta: float = 1e-2,
+                    rtol: float = RTOL, atol: float = ATOL) -> tuple[str, ...]:
+    """Parameters along which the optimum is flat: moving each by ``+-delta`` (inside the bounds)
+    keeps the layout realizable with the same ``e`` (the evaluator decides). A continuous family of
+    optima, such as the paper's elementary cell with its free reflection point."""
+    from sbopt.arrangement import ConfigurationError
+    from sbopt.evaluate import evaluate
+
+    flat = []
+    theta = np.asarray(theta, float)
+    for i, name in enumerate(family.param_names):
+        ok = True
+        for sgn in (1.0, -1.0):
+            th = theta.copy()
+            th[i] = np.clip(th[i] + sgn * delta, family.lower[i], family.upper[i])
+            if th[i] == theta[i] or not all(lo <= float(g) <= hi for g, lo, hi in family.constraints(list(th))):
+                ok = False
+                break
+            try:
+                ev = evaluate(scene, family.configuration(th, scene.box))
+            except ConfigurationError:
+                ok = False
+                break
+            if not ev.realizable or abs(ev.dissipation - e) > atol + rtol * abs(e):
+                ok = False
+                break
+        if ok:
+            flat.append(name)
+    return tuple(flat)
+
+
+def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: Iterable[Family] | None = None,
+         rtol: float = RTOL, atol: float = ATOL, progress: bool = True) -> Ranking:
+    """Rank the optimal configurations of every family for ``scene`` (see the module docstring)."""
+    fams = generate_families(max_cells, max_reflections) if families is None else list(families)
+    solved, failed = _solve_all(scene, fams, progress)
+    solved.sort(key=lambda fr: (fr[1].dissipation, fr[0].name))
+    # one entry per layout: a degenerate boundary solution counts as the smaller layout it became
+    # (e.g. a 2x2 lattice whose offset ran to 0 is the X), and families that generate the same
+    # layout (the 1x1 lattice and the closed path B-R-T-L) count once; the others become aliases
+    seen: dict[str, int] = {}
+    unique, aliases = [], []
+    for fam, res in solved:
+        cfg, e = res.configuration, res.dissipation
+        if res.degenerate and res.boundary is not None and res.boundary[1].realizable:
+            cfg = res.boundary[0]
+        key = cfg.canonical_key() if cfg is not None else fam.name
+        if key in seen:
+            aliases[seen[key]].append(fam.name)
+            continue
+        seen[key] = len(unique)
+        unique.append((fam, res))
+        aliases.append([])
+    solved = unique
+    groups = group_classes([r.dissipation for _, r in solved], rtol, atol)
+    class_of = {i: c for c, g in enumerate(groups) for i in g}
+    flat = {i: flat_parameters(solved[i][0], solved[i][1].theta, scene, solved[i][1].dissipation, rtol=rtol, atol=atol)
+            for i in (groups[0] if groups else [])}
+    confs = tuple(
+        RankedConfiguration(
+            family=fam.name, spec=family_spec(fam), label=fam.label(res.theta),
+            params=tuple(float(t) for t in res.theta), angles_deg=tuple(float(np.degrees(a)) for a in res.angles),
+            dissipation=float(res.dissipation), stress_ratio=float(res.stress_ratio),
+            realizable=bool(res.check.realizable), class_id=class_of[i], degenerate=res.degenerate,
+            nlp={"variables": res.n_vars, "constraints": res.n_cons, "iterations": res.iterations,
+                 "time_s": res.time_s},
+            aliases=tuple(aliases[i]), flat_params=flat.get(i, ()),
+        )
+        for i, (fam, res) in enumerate(solved)
+    )
+    classes = tuple(
+        OptimumClass(c, float(np.mean([confs[i].dissipation for i in g])),
+                     float(np.mean([confs[i].stress_ratio for i in g])), tuple(g))
+        for c, g in enumerate(groups)
+    )
+    if classes:
+        margin = classes[1].dissipation - classes[0].dissipation if len(classes) > 1 else None
+        best = classes[0].members
+        optimum = {"unique": len(best) == 1 and not confs[best[0]].flat_params, "margin": margin, "class": 0,
+                   "labels": [confs[i].label for i in best],
+                   "flat_params": {confs[i].label: list(confs[i].flat_params) for i in best if confs[i].flat_params}}
+    else:
+        optimum = {"unique": False, "margin": None, "class": None, "labels": []}
+    limits = {"max_cells": max_cells, "max_reflections": max_reflections, "rtol": rtol, "atol": atol,
+              "families": len(fams)}
+    return Ranking(scene, confs, classes, optimum, limits, failed)
