@@ -283,9 +283,7 @@ class IncompleteXSolver:
             incomplete_x_stress_ratio(t, mu, mu_w)  # raises the locking error
         beta, phi = math.atan(t), math.atan(mu)
         if x0 is None:
-            a0 = min(max(beta, phi, theory.alpha_mc(mu)), _HALF_PI - 0.01)
-            P2 = 1.0 / (1.0 - mu / math.tan(a0))
-            x0 = [a0, 1.0 / (1.0 - mu / math.tan(theory.alpha_mc(mu))), P2, P2 * (1 + mu * math.tan(a0))]
+            x0 = self._start(t, mu, mu_w)
         sol = self._solver(x0=x0, p=[t, mu, mu_w], lbx=[1e-6, 0, 0, 0], ubx=[_HALF_PI - _EDGE, ca.inf, ca.inf, ca.inf],
                            lbg=[0, 0, 0, 0, 1e-9], ubg=[0, 0, 0, ca.inf, ca.inf])
         stats = self._solver.stats()
@@ -300,6 +298,19 @@ class IncompleteXSolver:
             raise InputError(f"incomplete X: NLP and force balance disagree at aspect={t:g} (rel {rel:.2e})")
         joined = a2 - beta < 1e-7
         return IncompleteXResult(t, mu, mu_w, ok, str(stats["return_status"]), int(stats["iter_count"]), joined, state)
+
+    @staticmethod
+    def _start(t: float, mu: float, mu_w: float) -> list[float]:
+        """A feasible start: the first of alpha_MC, the middle of [beta, alpha_MC], beta (+) that balances."""
+        beta, a_mc = max(math.atan(t), math.atan(mu)), theory.alpha_mc(mu)
+        for a in (a_mc, (beta + a_mc) / 2, beta + 1e-6):
+            a = min(max(a, beta + 1e-9), _HALF_PI - 0.01)
+            try:
+                st = model_at(a, t, mu, mu_w)
+            except InputError:
+                continue
+            return [a, st.P1, st.P2, st.stress_ratio]
+        return [beta + 1e-6, 1.0, 1.0, 1.0]
 
     def sweep(self, aspects, mu: float, mu_w: float) -> list[IncompleteXResult]:
         """:meth:`solve` over ``aspects`` in the given order, each warm-started from the previous optimum."""
