@@ -119,6 +119,9 @@ def build_parser() -> argparse.ArgumentParser:
     from sbopt.detection.command import add_parser as add_detect
 
     add_detect(sub)
+    from sbopt.fitting_command import add_parser as add_fit
+
+    add_fit(sub)
     return p
 
 

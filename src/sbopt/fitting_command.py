@@ -1,0 +1,33 @@
+"""The ``sbopt fit`` command: ``sbopt fit DATA.csv --model x|incomplete-x|constant``.
+
+Prints (through ``cli.py``) ``{"model", "params": {"mu": {"value", "stderr"}, ...}, "residual", ...}``.
+``add_parser(subparsers)`` registers ``fit`` with ``set_defaults(func=run)``; ``run(args)``
+returns the JSON-able dict and raises :class:`sbopt.errors.InputError` on bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from sbopt.fitting import MODELS, fit, read_measurements
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register the ``fit`` sub-command on an ``argparse`` sub-parsers object."""
+    p = subparsers.add_parser(
+        "fit",
+        help="fit mu (and mu_w) to measured stress ratios against the aspect ratio",
+        description="Weighted least squares of the X curve, the frictional incomplete-X curve, or a "
+        "constant stress ratio, to a CSV with columns aspect (= tan beta), stress_ratio[, stress_ratio_err].",
+    )
+    p.add_argument("file", help="CSV: aspect, stress_ratio, optional stress_ratio_err; '#' lines are comments")
+    p.add_argument("--model", choices=MODELS, required=True, help="x, incomplete-x or constant")
+    p.set_defaults(func=run)
+    return p
+
+
+def run(args) -> dict:
+    """Fit and return the JSON-able result."""
+    return fit(read_measurements(args.file), args.model).to_dict()
