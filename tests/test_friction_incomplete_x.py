@@ -187,3 +187,13 @@ def test_bad_parameters_raise():
         incomplete_x_stress_ratio(0.5, MU, -0.1)
     with pytest.raises(InputError, match="alpha2"):
         model_at(0.2, 0.5, MU, MU_W)  # alpha2 < beta = 26.6 deg
+
+
+def test_figure_accepts_the_rankings_best(tmp_path):
+    from sbopt.friction.plots import frictional_curve_figure, frictional_curves
+
+    c = frictional_curves(MU, MU_W, (0.3, 2.0), 8)
+    assert all(s < theory.x_stress_ratio(t, MU) + 1e-9 for t, s, _ in c["incomplete_x"])
+    best = [(0.5, 1.9, "lattice 2x1"), (1.2, 1.57, "X")]
+    p = frictional_curve_figure(tmp_path / "f.png", MU, MU_W, best=best, curves=c)
+    assert p.stat().st_size > 1000
