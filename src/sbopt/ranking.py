@@ -36,7 +36,7 @@ from sbopt.nlp import FamilySolver, OptimizationResult
 from sbopt.scene import Scene
 
 __all__ = ["RankedConfiguration", "OptimumClass", "Ranking", "generate_families", "rank", "group_classes",
-           "RTOL", "ATOL"]
+           "flat_parameters", "lattice_gap", "RTOL", "ATOL"]
 
 RTOL, ATOL = 1e-7, 1e-10
 
@@ -258,3 +258,21 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
     limits = {"max_cells": max_cells, "max_reflections": max_reflections, "rtol": rtol, "atol": atol,
               "families": len(fams)}
     return Ranking(scene, confs, classes, optimum, limits, failed)
+
+
+def lattice_gap(scene: Scene, max_cells: Sequence[int], progress: bool = False) -> list[dict]:
+    """How the best lattice approaches the paper's optimum ``e_d(alpha_MC)`` as the limit grows.
+
+    For each ``N`` the q x r lattices with ``q, r <= N`` are solved (the NLP) and the best is
+    compared with ``e_d(alpha_MC)`` (a closed form, used here as the reference of the report).
+    """
+    from sbopt import theory
+
+    ref = theory.diagonal_dissipation(theory.alpha_mc(scene.mu), scene.mu) if scene.mu > 0 else 0.0
+    out = []
+    for n in max_cells:
+        r = rank(scene, families=[lattice(q, k) for q in range(1, n + 1) for k in range(1, n + 1)], progress=progress)
+        best = r.configurations[0]
+        out.append({"max_cells": int(n), "best": best.label, "dissipation": best.dissipation,
+                    "gap": best.dissipation - ref, "stress_ratio": best.stress_ratio})
+    return out
