@@ -36,6 +36,12 @@ __all__ = ["SOLVERS", "LayoutInfeasibleError", "LPSolution", "node_matrix", "cor
 
 SOLVERS = ("HIGHS", "CLARABEL")
 
+#: HiGHS interior point: about 8x faster than its dual simplex on these highly
+#: degenerate LPs (25x25 grid, 8600 candidates: 0.9 s vs 7 s). With crossover it
+#: returns a basic (vertex) solution, i.e. a sparse mechanism; without, central duals,
+#: which make member adding converge in far fewer rounds (docs/layout-lp.md).
+HIGHS_OPTIONS = {"solver": "ipm"}
+
 
 class LayoutInfeasibleError(LayoutInputError):
     """No compatible mechanism in the candidate set can be driven at finite stress."""
@@ -106,8 +112,13 @@ def wall_costs(walls: Segments, code: np.ndarray, mu_w: float) -> tuple[np.ndarr
     return mu_w * walls.length * confining, mu_w * walls.length * ~confining
 
 
-def solve_lp(grid: Grid, cand: Segments, mu: float, mu_w: float, solver: str = "HIGHS") -> LPSolution:
+def solve_lp(
+    grid: Grid, cand: Segments, mu: float, mu_w: float, solver: str = "HIGHS", vertex: bool = True
+) -> LPSolution:
     """Solve the layout LP over the candidates ``cand`` plus all wall segments.
+
+    ``vertex``: with HiGHS, run the crossover to a basic solution (else the interior
+    point's central primal and dual solution). Clarabel always gives the central one.
 
     Raises :class:`LayoutInfeasibleError` if no mechanism of the set has ``V - B > 0``.
     """
@@ -142,7 +153,8 @@ def solve_lp(grid: Grid, cand: Segments, mu: float, mu_w: float, solver: str = "
     with _quiet_stdout():
         try:
             if solver == "HIGHS":
-                prob.solve(solver="HIGHS", output_flag=False)
+                opts = dict(HIGHS_OPTIONS, run_crossover="on" if vertex else "off")
+                prob.solve(solver="HIGHS", output_flag=False, highs_options=opts)
             else:
                 prob.solve(solver="CLARABEL")
         except cp.error.SolverError as exc:  # pragma: no cover - solver failure, not input

@@ -126,7 +126,7 @@ def _positive_int(name: str, value, low: int) -> int:
     return int(value)
 
 
-def _result(grid: Grid, scene: Scene, cand: Segments, sol: LPSolution, rounds, total, t0, full, delta) -> LayoutResult:
+def _result(grid: Grid, scene: Scene, cand: Segments, sol: LPSolution, rounds, total, t0, full, delta, lam) -> LayoutResult:
     rate = scene.loading.strain_rate
     scale = 1e-9 * max(1.0, float(np.max(np.abs(sol.slip), initial=0.0)), float(np.max(np.abs(sol.wall_slip), initial=0.0)))
     bands = []
@@ -145,7 +145,8 @@ def _result(grid: Grid, scene: Scene, cand: Segments, sol: LPSolution, rounds, t
         wslips.append(WallSlip(WALL_CODES[code[k]], (float(p0[0]), float(p0[1])), (float(p1[0]), float(p1[1])),
                                float(sol.wall_slip[k] * rate)))
     s = sol.stress_ratio
-    bound = s if delta <= 0 else 1.0 + (s - 1.0) / (1.0 + s * delta)
+    # weak duality, after scaling the duals (lam, y) by 1 / (1 + lam delta): docs/layout-lp.md
+    bound = min(s, 1.0 + (lam - 1.0) / (1.0 + lam * max(delta, 0.0)))
     return LayoutResult(s, s - 1.0, bound, tuple(bands), tuple(wslips), tuple(rounds), len(cand), total,
                         (grid.nx, grid.ny), sol.solver, time.perf_counter() - t0, full)
 
@@ -211,20 +212,21 @@ def layout_search(
     allc = grid.candidates()
     total = len(allc)
     if full:
-        sol = solve_lp(grid, allc, mu, mu_w, solver)
-        viol = price(sol.y, sol.lam, allc, mu)
-        delta = float(viol.max(initial=-1.0))
+        sol = solve_lp(grid, allc, mu, mu_w, solver, vertex=True)
+        delta = float(price(sol.y, sol.lam, allc, mu).max(initial=-1.0))
         rounds = [Round(total, sol.stress_ratio, delta, 0)]
-        return _result(grid, scene, allc, sol, rounds, total, t0, True, delta)
+        return _result(grid, scene, allc, sol, rounds, total, t0, True, delta, sol.lam)
 
-    step = np.maximum(np.abs(grid.ij(allc.end)[0] - grid.ij(allc.start)[0]),
-                      np.abs(grid.ij(allc.end)[1] - grid.ij(allc.start)[1]))
+    di = np.abs(grid.ij(allc.end)[0] - grid.ij(allc.start)[0])
+    dj = np.abs(grid.ij(allc.end)[1] - grid.ij(allc.start)[1])
+    step = np.maximum(di, dj)
     active = step <= initial_step
     rounds: list[Round] = []
     while True:
         cand = allc.take(np.flatnonzero(active))
         try:
-            sol = solve_lp(grid, cand, mu, mu_w, solver)
+            # central (non-vertex) duals: far fewer rounds on these degenerate LPs
+            sol = solve_lp(grid, cand, mu, mu_w, solver, vertex=False)
         except LayoutInfeasibleError:
             if active.all():
                 raise
@@ -242,8 +244,12 @@ def layout_search(
             out = out[np.argsort(-viol[out], kind="stable")[:limit]]
         rounds.append(Round(len(cand), sol.stress_ratio, delta, int(out.size)))
         if out.size == 0 or len(rounds) >= max_rounds:
-            return _result(grid, scene, cand, sol, rounds, total, t0, False, delta)
+            break
         active[out] = True
+    lam = sol.lam
+    if solver == "HIGHS":  # the same set once more, to a vertex: a sparse mechanism
+        sol = solve_lp(grid, cand, mu, mu_w, solver, vertex=True)
+    return _result(grid, scene, cand, sol, rounds, total, t0, False, delta, lam)
 
 
 def energy_stress_ratio(result: LayoutResult, scene: Scene) -> float:

@@ -1,0 +1,109 @@
+"""The ``sbopt layout`` subcommand and the drawing of a layout mechanism.
+
+``add_parser(subparsers)`` registers the command on the lead's argparse CLI;
+``run(args)`` returns the JSON-ready dictionary. Every bad input raises
+:class:`sbopt.errors.InputError` naming the field and its range.
+
+Examples
+--------
+>>> import argparse
+>>> parser = argparse.ArgumentParser(prog="sbopt")
+>>> add_parser(parser.add_subparsers(dest="command"))
+>>> args = parser.parse_args(["layout", "--aspect", "1", "--mu", "0.3", "--nodes", "2", "2"])
+>>> out = args.func(args)
+>>> round(out["stress_ratio"], 6), len(out["bands"]), out["lp"]["solver"]
+(1.857143, 1, 'HIGHS')
+"""
+
+from __future__ import annotations
+
+import math
+
+from sbopt.errors import InputError
+from sbopt.layout.grid import LayoutInputError
+from sbopt.layout.search import LayoutResult, layout_search
+from sbopt.scene import Scene
+
+__all__ = ["add_parser", "run", "plot_layout"]
+
+
+def add_parser(subparsers) -> None:
+    """Register ``layout`` on an ``argparse`` subparsers object."""
+    p = subparsers.add_parser(
+        "layout",
+        help="global layout search: least-dissipation mechanism over all bands between grid nodes (LP)",
+        description="Discontinuity-layout-style LP over all bands joining nodes of an NX x NY grid.",
+    )
+    p.add_argument("--aspect", type=float, required=True, help="tan(beta) = Ly / Lx, > 0")
+    p.add_argument("--mu", type=float, required=True, help="bulk friction coefficient, >= 0")
+    p.add_argument("--wall-friction", type=float, default=0.0, help="wall friction mu_w, >= 0 (default 0)")
+    p.add_argument("--nodes", type=int, nargs=2, metavar=("NX", "NY"), required=True, help="grid nodes per side, >= 2")
+    p.add_argument("--max-rounds", type=int, default=50, help="member-adding rounds, >= 1 (default 50)")
+    p.add_argument("--full", action="store_true", help="solve over the full candidate set (no member adding)")
+    p.add_argument("--solver", choices=("HIGHS", "CLARABEL"), default="HIGHS", help="LP solver (default HIGHS)")
+    p.add_argument("--plot", metavar="FILE", default=None, help="draw the mechanism to FILE (png, pdf, svg)")
+    p.set_defaults(func=run)
+
+
+def _finite(name: str, value, low: float, strict: bool) -> float:
+    if value is None or not isinstance(value, (int, float)) or not math.isfinite(value) or (
+        value <= low if strict else value < low
+    ):
+        rel = ">" if strict else ">="
+        raise LayoutInputError(f"{name} must be a finite number {rel} {low:g}, got {value!r}")
+    return float(value)
+
+
+def run(args) -> dict:
+    """Run the layout search for parsed ``args`` and return the JSON dictionary."""
+    aspect = _finite("--aspect", args.aspect, 0.0, True)
+    mu = _finite("--mu", args.mu, 0.0, False)
+    mu_w = _finite("--wall-friction", getattr(args, "wall_friction", 0.0), 0.0, False)
+    nodes = list(args.nodes) if args.nodes is not None else []
+    if len(nodes) != 2 or any(not isinstance(n, int) or n < 2 or n > 401 for n in nodes):
+        raise LayoutInputError(f"--nodes must be two integers NX NY in [2, 401], got {args.nodes!r}")
+    rounds = getattr(args, "max_rounds", 50)
+    if not isinstance(rounds, int) or rounds < 1:
+        raise LayoutInputError(f"--max-rounds must be an integer >= 1, got {rounds!r}")
+    scene = Scene.from_aspect(aspect, mu, wall_friction=mu_w)
+    result = layout_search(scene, tuple(nodes), full=bool(getattr(args, "full", False)),
+                           max_rounds=rounds, solver=getattr(args, "solver", "HIGHS"))
+    out = result.to_dict()
+    if getattr(args, "plot", None):
+        out["plot"] = plot_layout(result, scene, args.plot)
+    return out
+
+
+def plot_layout(result: LayoutResult, scene: Scene, path: str) -> str:
+    """Draw the mechanism (bands with width ~ |slip|, wall slip in red) to ``path``; never shown."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    W, H = scene.box.width, scene.box.height
+    fig, ax = plt.subplots(figsize=(5.0, 5.0 * max(0.3, min(3.0, H / W))))
+    ax.plot([0, W, W, 0, 0], [0, 0, H, H, 0], color="black", lw=1.5)
+    nx, ny = result.nodes
+    if nx * ny <= 2500:
+        gx, gy = np.meshgrid(np.linspace(0, W, nx), np.linspace(0, H, ny))
+        ax.plot(gx.ravel(), gy.ravel(), ".", color="0.8", ms=2)
+    smax = max([abs(b.slip) for b in result.bands] + [1e-300])
+    for b in result.bands:
+        ax.plot([b.start[0], b.end[0]], [b.start[1], b.end[1]], color="tab:blue",
+                lw=0.5 + 3.0 * abs(b.slip) / smax, solid_capstyle="round")
+    for w in result.wall_slips:
+        ax.plot([w.start[0], w.end[0]], [w.start[1], w.end[1]], color="tab:red", lw=3, alpha=0.5)
+    ax.set_aspect("equal")
+    ax.set_xlim(-0.03 * W, 1.03 * W)
+    ax.set_ylim(-0.03 * H, 1.03 * H)
+    ax.set_title(f"layout {nx}x{ny}: s = {result.stress_ratio:.6f}, mu = {scene.mu:g}, mu_w = {scene.wall_friction:g}",
+                 fontsize=9)
+    try:
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+    except (OSError, ValueError) as exc:
+        raise InputError(f"--plot: cannot write {path!r}: {exc}") from None
+    finally:
+        plt.close(fig)
+    return str(path)
