@@ -290,3 +290,14 @@ def test_command_json_and_plot(tmp_path):
 def test_command_bad_input_names_the_field(argv, field):
     with pytest.raises(InputError, match=field):
         cli(argv)
+
+
+def test_member_adding_lengthens_an_undrivable_start_set():
+    # cells 1/4 x 1/20: steps (1, <=2) are at <= 26.6 deg = phi(0.5) or flatter, so the short
+    # start set holds no drivable mechanism; the full set does (second method: full set)
+    scene = Scene.from_aspect(1.0, 0.5)
+    ma = layout_search(scene, (5, 21), initial_step=1)
+    full = layout_search(scene, (5, 21), full=True)
+    assert math.isinf(ma.rounds[0].stress_ratio)
+    assert close(ma.stress_ratio, full.stress_ratio, 1e-8)
+    json.dumps(ma.to_dict(), allow_nan=False)

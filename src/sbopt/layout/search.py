@@ -109,8 +109,9 @@ class LayoutResult:
                 "candidates_total": self.candidates_total,
                 "nodes": list(self.nodes),
                 "rounds": [
-                    {"candidates": r.candidates, "added": r.added, "stress_ratio": r.stress_ratio,
-                     "max_violation": r.max_violation}
+                    {"candidates": r.candidates, "added": r.added,
+                     "stress_ratio": r.stress_ratio if math.isfinite(r.stress_ratio) else None,
+                     "max_violation": r.max_violation if math.isfinite(r.max_violation) else None}
                     for r in self.rounds
                 ],
                 "member_adding": not self.full,
