@@ -141,14 +141,17 @@ def test_frictional_walls_at_mohr_coulomb_aspect_give_the_x(nodes):
 
 
 @pytest.mark.parametrize("factor", [0.85, 1.15])
-def test_frictional_walls_near_mohr_coulomb_aspect_bounded_by_the_x(factor):
+def test_frictional_walls_near_mohr_coulomb_aspect_give_the_x(factor):
     mu, mu_w = 0.226, 0.12
     aspect = factor * math.tan(theory.alpha_mc(mu))
-    r = layout_search(Scene.from_aspect(aspect, mu, wall_friction=mu_w), (5, 5))
-    # the X is on every grid, and wall friction only adds dissipation
-    assert theory.stress_ratio_min(mu) * (1 - REL) <= r.stress_ratio <= theory.x_stress_ratio(aspect, mu) * (1 + REL)
+    scene = Scene.from_aspect(aspect, mu, wall_friction=mu_w)
+    r = layout_search(scene, (5, 5))
+    # bounds: the X is on every grid; wall friction only adds dissipation
     frictionless = layout_search(Scene.from_aspect(aspect, mu), (5, 5))
-    assert frictionless.stress_ratio <= r.stress_ratio * (1 + REL)
+    assert theory.stress_ratio_min(mu) * (1 - REL) <= frictionless.stress_ratio <= r.stress_ratio * (1 + REL)
+    # paper, section "Frictional walls": near tan(beta) = tan(alpha_MC) the X (no wall slip) is selected
+    assert close(r.stress_ratio, theory.x_stress_ratio(aspect, mu))
+    assert r.wall_slips == () and len(band_polylines(r)) == 2
 
 
 # --- second methods and identities --------------------------------------------------------
