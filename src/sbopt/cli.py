@@ -178,6 +178,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
     c.set_defaults(func=cmd_catalogue)
 
+    from sbopt.layout.command import add_parser as add_layout
+
+    add_layout(sub)
     from sbopt.detection.command import add_parser as add_detect
 
     add_detect(sub)
