@@ -304,3 +304,25 @@ def test_member_adding_lengthens_an_undrivable_start_set():
     assert math.isinf(ma.rounds[0].stress_ratio)
     assert close(ma.stress_ratio, full.stress_ratio, 1e-8)
     json.dumps(ma.to_dict(), allow_nan=False)
+
+
+def test_lp_mechanism_polished_by_the_nlp():
+    # issue 6: the LP's active bands are a start for the NLP, which moves the wall vertices off
+    # the grid. Checks: the polished layout is realizable (evaluator), never below the paper's
+    # bound s_min(mu), and not worse than the LP layout where the evaluator realizes that one.
+    import math as _m
+
+    from sbopt.evaluate import evaluate as _evaluate
+    from sbopt.layout.convert import layout_to_configuration
+    from sbopt.layout.polish import polish
+
+    mu = 0.3
+    for t in (0.9, 1.4):
+        sc = Scene.from_aspect(t, mu)
+        r = layout_search(sc, nodes=(5, 5))
+        ev = _evaluate(sc, layout_to_configuration(r, sc.box))
+        p = polish(r, sc)
+        assert p.success and p.check is not None and p.check.realizable
+        assert p.stress_ratio >= theory.stress_ratio_min(mu) - 1e-12
+        if ev.realizable:
+            assert p.stress_ratio <= ev.stress_ratio + 1e-9

@@ -39,7 +39,11 @@ def free_vertex_family(bands: Sequence[Sequence[Any]], box: Box, margin: float =
     spec = [[_parse_vertex(v, b, i, box) for i, v in enumerate(band)] for b, band in enumerate(bands)]
     names, theta0, slots = [], [], {}
     for b, band in enumerate(spec):
+        closed = len(band) > 2 and band[0] == band[-1]
         for i, v in enumerate(band):
+            if closed and i == len(band) - 1 and (b, 0) in slots:
+                slots[(b, i)] = slots[(b, 0)]  # a closed band: its last vertex is its first
+                continue
             if v[0] == "wall" and v[3]:
                 slots[(b, i)] = len(names)
                 names.append(f"b{b}v{i}")
