@@ -64,3 +64,25 @@ def test_sample_particles_interpolates():
     far = np.abs(fr.x - fr.y) > 0.5  # far from the band: the domain velocities
     lower = far & (fr.x > fr.y)
     assert np.allclose(fr.vx[lower], 0.5, atol=1e-3) and np.allclose(fr.vy[~lower & far], -0.5, atol=1e-3)
+
+
+@pytest.mark.parametrize("q, r", [(3, 2), (1, 1)])
+def test_end_to_end_from_the_core_model(q, r):
+    # the core model's evaluation of a lattice (domain polygons and velocities) -> synthetic
+    # field -> detector: the angle is the lattice angle atan((q/r) tan beta) (conventions)
+    from sbopt.configuration import Configuration
+    from sbopt.detection.detect import detect
+    from sbopt.detection.synthetic import domains_from_evaluation
+    from sbopt.evaluate import evaluate
+    from sbopt.families import lattice as lattice_family
+    from sbopt.scene import Scene
+
+    sc = Scene.from_aspect(0.8, mu=0.2, width=1.5)
+    fam = lattice_family(q, r)
+    cfg = fam.configuration(fam.theta0, sc.box)
+    ev = evaluate(sc, cfg)
+    field = synthetic_field(domains_from_evaluation(cfg, ev), (sc.box.width, sc.box.height), 150, 120,
+                            width=0.01, noise=0.0, seed=0)
+    res = detect(field, segment=0.12, width=False)
+    expected = math.degrees(math.atan(q / r * 0.8))
+    assert abs(res.angle_deg - expected) < 1.0
