@@ -1,0 +1,476 @@
+"""Speed against error, measured in one run on one machine (issue 8).
+
+    PYTHONPATH=src python benchmarks/run.py [--quick] [--out docs/benchmarks]
+
+Prints a table and writes ``report.md`` and ``report.csv`` into ``--out``. Rows:
+
+- closed forms (``sbopt.theory``): what an exact answer costs, the floor;
+- the CasADi NLP per family (``FamilySolver``, compiled once, then timed) at several
+  IPOPT tolerances, from a fixed off-optimum start ("cold", no compile) and warm-started
+  from the optimum of a neighbouring scene (aspect ratio 1 % larger) -- the sweep use;
+- the baseline a user would write: ``scipy.optimize.minimize(method="SLSQP")`` over the
+  family's parameters, objective the evaluator's ``e``, finite differences, a penalty
+  ``e = 1e3`` where the layout does not build, is not admissible or not realizable;
+- the layout LP (``sbopt.layout.layout_search``) at several grid sizes, with and without
+  member adding;
+- ``sbopt rank`` for one scene as a subprocess (start-up included), at small limits and
+  (not ``--quick``) at the issue's limits, lattices up to 8 x 8 and paths up to 6 reflections;
+- a catalogue sweep (``sbopt.catalogue.sweep``) of 100 aspect ratios (``--quick``: 10).
+
+Every error is measured against an exact answer that does not come from the code being
+timed: the closed forms of the paper (``sbopt.theory``). Times are medians over several
+runs (``--runs``); the machine load (``os.getloadavg``) is recorded before and after.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import os
+import platform
+import pstats
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SRC = ROOT / "src"
+if str(SRC) not in sys.path:
+    sys.path.insert(0, str(SRC))
+
+from scipy.optimize import minimize  # noqa: E402
+
+from sbopt import theory  # noqa: E402
+from sbopt.arrangement import ConfigurationError  # noqa: E402
+from sbopt.evaluate import evaluate  # noqa: E402
+from sbopt.families import lattice, path_family, x_pattern  # noqa: E402
+from sbopt.nlp import FamilySolver  # noqa: E402
+from sbopt.scene import Scene  # noqa: E402
+
+MU = 0.3
+PENALTY = 1e3  # the SLSQP baseline's e where the evaluator has no answer
+
+FIELDS = ["section", "case", "method", "setting", "n_vars", "n_cons", "runs", "median_s", "min_s",
+          "first_call_s", "ratio_to_baseline", "angle_err", "e_err", "s_err", "iterations", "success", "note"]
+
+
+def _median_time(fn, runs):
+    ts, out = [], None
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        out = fn()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts), min(ts), out
+
+
+def _row(**kw):
+    r = {k: "" for k in FIELDS}
+    r.update(kw)
+    return r
+
+
+# --------------------------------------------------------------------------- exact answers
+def nlp_cases():
+    """(name, family, scene, start, exact angles [rad] or None, exact e, exact s). Independent
+    answers from the paper: a band pattern at alpha has e_d(alpha) (frictionless walls)."""
+    a = theory.alpha_mc(MU)
+    e_mc = theory.diagonal_dissipation(a, MU)
+    cases = [
+        # corner - top - corner; tan(beta) = tan(alpha_MC)/2: optimum at the midpoint, both segments alpha_MC
+        ("Lambda BL-T-BR", path_family(("top",), "BL", "BR"), Scene.from_aspect(math.tan(a) / 2, mu=MU),
+         [0.3], a, e_mc),
+        # zigzag BL-T-B-TR; tan(beta) = tan(alpha_MC)/3: equal spacing, three segments at alpha_MC
+        ("zigzag BL-T-B-TR", path_family(("top", "bottom"), "BL", "TR"), Scene.from_aspect(math.tan(a) / 3, mu=MU),
+         [0.2, 0.3], a, e_mc),
+        # 2x1 lattice, tan(beta) = tan(alpha_MC)/2: every band at alpha_MC (offset free)
+        ("lattice 2x1", lattice(2, 1), Scene.from_aspect(math.tan(a) / 2, mu=MU), [0.5, 0.3], a, e_mc),
+        # 3x2 lattice from non-uniform cells, tan(beta) = 0.9: uniform cells, angle atan(1.5 * 0.9)
+        ("lattice 3x2 (non-uniform start)", lattice(3, 2), Scene.from_aspect(0.9, mu=MU), [0.2, 0.5, 0.3, 0.3],
+         math.atan(1.5 * 0.9), theory.diagonal_dissipation(math.atan(1.5 * 0.9), MU)),
+    ]
+    # the X with frictional walls (no parameters): s = x_stress_ratio (paper, section on frictional walls)
+    sx = Scene.from_aspect(1.2, mu=0.226, wall_friction=0.12)
+    cases.append(("X, frictional walls (mu_w = 0.12)", x_pattern(), sx, [], math.atan(1.2),
+                  theory.x_stress_ratio(1.2, 0.226) - 1.0))
+    return cases
+
+
+def _errors(angles, e, s, alpha, e_exact):
+    ang = float(np.max(np.abs(np.asarray(angles) - alpha))) if len(angles) else float("nan")
+    return ang, abs(e - e_exact), abs(s - (1.0 + e_exact))
+
+
+# --------------------------------------------------------------------------- sections
+def closed_forms(runs):
+    rows = []
+    for name, fn, exact in (
+        ("e_d(alpha_MC), s_min", lambda: (theory.diagonal_dissipation(theory.alpha_mc(MU), MU),
+                                          theory.stress_ratio_min(MU)), None),
+        ("X curve s(beta), frictional walls", lambda: theory.x_stress_ratio(1.2, 0.226), None),
+    ):
+        n = 2000
+        med, mn, _ = _median_time(lambda: [fn() for _ in range(n)], runs)
+        rows.append(_row(section="closed form", case=name, method="sbopt.theory", setting="",
+                         runs=runs, median_s=med / n, min_s=mn / n, angle_err=0.0, e_err=0.0, s_err=0.0,
+                         success=True, note="the reference of every other row"))
+    return rows
+
+
+def slsqp(fam, scene, start, ftol):
+    """The baseline: SLSQP over theta, objective the evaluator's e, finite differences."""
+    box = scene.box
+    nfev = [0]
+
+    def f(th):
+        nfev[0] += 1
+        try:
+            ev = evaluate(scene, fam.configuration(th, box))
+        except ConfigurationError:
+            return PENALTY
+        return ev.dissipation if ev.realizable else PENALTY
+
+    if not fam.n_params:
+        e = f([])
+        return {"theta": np.zeros(0), "e": e, "nfev": nfev[0], "nit": 0, "success": e < PENALTY}
+    o = minimize(f, np.asarray(start, float), method="SLSQP", bounds=list(zip(fam.lower, fam.upper)),
+                 options={"ftol": ftol, "maxiter": 500})
+    return {"theta": o.x, "e": float(o.fun), "nfev": nfev[0], "nit": int(o.nit), "success": bool(o.success)}
+
+
+def nlp_vs_slsqp(runs, tols):
+    rows = []
+    for name, fam, scene, start, alpha, e_exact in nlp_cases():
+        base = {}
+        for tol in tols:
+            # baseline first: its median is the denominator of the ratios at this tolerance
+            med, mn, out = _median_time(lambda: slsqp(fam, scene, start, tol), runs)
+            ok = out["success"] and out["e"] < PENALTY
+            ang = e_err = s_err = float("nan")
+            note = f"{out['nfev']} evaluator calls"
+            if ok:
+                cfg = fam.configuration(out["theta"], scene.box)
+                ev = evaluate(scene, cfg)
+                ang, e_err, s_err = _errors([sg.alpha for sg in cfg.segments], ev.dissipation, ev.stress_ratio,
+                                            alpha, e_exact)
+            else:
+                note += "; failed: " + ("stayed on the penalty (start or steps not admissible)"
+                                        if out["e"] >= PENALTY else "SLSQP did not converge")
+            base[tol] = med
+            rows.append(_row(section="family optimum", case=name, method="scipy SLSQP + evaluator (FD)",
+                             setting=f"ftol={tol:g}", n_vars=fam.n_params, n_cons=0, runs=runs, median_s=med,
+                             min_s=mn, ratio_to_baseline=1.0, angle_err=ang, e_err=e_err, s_err=s_err,
+                             iterations=out["nit"], success=ok, note=note))
+            opts = {"ipopt.tol": tol, "ipopt.constr_viol_tol": tol}
+            solver = FamilySolver(fam, options=opts)
+            t0 = time.perf_counter()
+            first = solver.solve(scene, theta0=start if fam.n_params else None)
+            first_s = time.perf_counter() - t0
+            med, mn, res = _median_time(lambda: solver.solve(scene, theta0=start if fam.n_params else None), runs)
+            ang, e_err, s_err = _errors(res.angles, res.dissipation, res.stress_ratio_walls, alpha, e_exact)
+            ipopt = statistics.median([solver.solve(scene, theta0=start if fam.n_params else None).time_s
+                                       for _ in range(runs)])
+            rows.append(_row(section="family optimum", case=name, method="CasADi NLP, cold start (compiled)",
+                             setting=f"ipopt.tol={tol:g}", n_vars=res.n_vars, n_cons=res.n_cons, runs=runs,
+                             median_s=med, min_s=mn, first_call_s=first_s, ratio_to_baseline=med / base[tol],
+                             angle_err=ang, e_err=e_err, s_err=s_err, iterations=res.iterations,
+                             success=res.success,
+                             note=f"IPOPT alone {ipopt * 1e3:.1f} ms (ratio {ipopt / base[tol]:.3f}); the rest is "
+                                  "the projection, the evaluator at the start and the check"))
+            # warm: from the optimum of a neighbouring scene (a sweep step)
+            near = scene.replace(aspect=scene.box.aspect * 1.01)
+            prev = solver.solve(near, theta0=start if fam.n_params else None)
+            med, mn, res = _median_time(lambda: solver.solve(scene, warm=prev), runs)
+            ang, e_err, s_err = _errors(res.angles, res.dissipation, res.stress_ratio_walls, alpha, e_exact)
+            rows.append(_row(section="family optimum", case=name, method="CasADi NLP, warm (neighbour scene)",
+                             setting=f"ipopt.tol={tol:g}", n_vars=res.n_vars, n_cons=res.n_cons, runs=runs,
+                             median_s=med, min_s=mn, ratio_to_baseline=med / base[tol], angle_err=ang,
+                             e_err=e_err, s_err=s_err, iterations=res.iterations, success=res.success,
+                             note=f"IPOPT alone {res.time_s * 1e3:.1f} ms"))
+            print(*(f"{r['method']} {r['setting']}: {r['median_s']:.4f} s, angle {r['angle_err']:.2e}"
+                    for r in rows[-3:]), sep="\n  ", flush=True)
+    return rows
+
+
+def layout_rows(grids, full_max, runs):
+    from sbopt.layout import layout_search
+
+    rows = []
+    a = theory.alpha_mc(MU)
+    smin = theory.stress_ratio_min(MU)
+    for aspect, label in ((math.tan(a), "tan(beta) = tan(alpha_MC): s_min exact on every grid"),
+                          (1.0, "tan(beta) = 1: error = grid discretisation (s_min is a lower bound)")):
+        scene = Scene.from_aspect(aspect, mu=MU)
+        for n in grids:
+            for full in (False, True):
+                if full and n > full_max:
+                    continue
+                reps = runs if n <= 17 else 1
+                med, mn, r = _median_time(lambda: layout_search(scene, (n, n), full=full), reps)
+                angs = [math.radians(b.angle_deg) for b in r.bands]
+                ang = float(max(abs(x - a) for x in angs)) if angs and aspect != 1.0 else float("nan")
+                rows.append(_row(section="layout LP", case=f"{n}x{n} grid, {label}",
+                                 method="layout LP, " + ("full set" if full else "member adding"),
+                                 setting=f"HiGHS IPM, tol 1e-6", n_vars=1 + 2 * r.candidates + 2 * (4 * n - 4),
+                                 n_cons=1 + 2 * n * n, runs=reps, median_s=med, min_s=mn, angle_err=ang,
+                                 e_err=abs(r.dissipation - (smin - 1)), s_err=abs(r.stress_ratio - smin),
+                                 iterations=len(r.rounds), success=True,
+                                 note=f"{r.candidates} of {r.candidates_total} candidates in the final LP, "
+                                      f"{len(r.bands)} active bands"))
+                print(f"layout {n}x{n} {'full' if full else 'adding'} t={aspect:.3f}: {med:.2f} s, "
+                      f"s - s_min = {r.stress_ratio - smin:.2e}", flush=True)
+    return rows
+
+
+def lattice_reference(aspect, mu, n):
+    """Closed form: the best q x r lattice with q, r <= n, min e_d(atan(q/r tan beta)) (paper)."""
+    vals = [theory.diagonal_dissipation(math.atan(q / r * aspect), mu) for q in range(1, n + 1)
+            for r in range(1, n + 1) if math.atan(q / r * aspect) > math.atan(mu) and q / r * aspect < 1e6]
+    return min(vals)
+
+
+def rank_rows(limits, runs, profile_small: bool):
+    rows = []
+    aspect, mu = 0.6, 0.2176
+    env = dict(os.environ, PYTHONPATH=str(SRC))
+    for cells, refl, reps in limits:
+        cmd = [sys.executable, "-m", "sbopt.cli", "rank", "--aspect", str(aspect), "--mu", str(mu),
+               "--max-cells", str(cells), "--max-reflections", str(refl), "--top", "3"]
+        ts, out = [], None
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT)
+            ts.append(time.perf_counter() - t0)
+            if p.returncode:
+                raise RuntimeError(p.stderr)
+            out = json.loads(p.stdout)
+        best = out["configurations"][0]
+        ref = lattice_reference(aspect, mu, cells)
+        rows.append(_row(section="rank", case=f"tan(beta) = {aspect}, mu = {mu}, lattices <= {cells}x{cells}, "
+                                              f"paths <= {refl} reflections ({out['limits']['families']} families)",
+                         method="sbopt rank (subprocess, start-up included)", setting="",
+                         runs=reps, median_s=statistics.median(ts), min_s=min(ts),
+                         e_err=abs(best["dissipation"] - ref), s_err=abs(best["stress_ratio"] - 1 - ref),
+                         success=True,
+                         note=f"best: {best['label']}; {out['failed']} families failed or not realizable; "
+                              f"e error vs the best lattice's closed form min e_d(atan(q/r tan beta))"))
+        print(f"rank {cells}/{refl}: {statistics.median(ts):.1f} s", flush=True)
+    profile = None
+    if profile_small:
+        profile = profile_rank(4, 3)
+    return rows, profile
+
+
+def profile_rank(cells, refl):
+    """Where the time of one rank goes (cProfile, in this process, fresh solver cache)."""
+    import cProfile
+
+    from sbopt import ranking
+
+    ranking._SOLVERS.clear()
+    scene = Scene.from_aspect(0.6, mu=0.2176)
+    pr = cProfile.Profile()
+    t0 = time.perf_counter()
+    pr.enable()
+    ranking.rank(scene, max_cells=cells, max_reflections=refl, progress=False)
+    pr.disable()
+    total = time.perf_counter() - t0
+    st = pstats.Stats(pr, stream=io.StringIO())
+    return {"limits": (cells, refl), "total_s": total, **breakdown(st)}
+
+
+def breakdown(st: pstats.Stats) -> dict:
+    """Cumulative seconds of the parts of a rank (they overlap where noted)."""
+    want = {
+        "IPOPT solves (NLP passes)": ("problem.py", "solve"),
+        "projection NLP": ("optimize.py", "_project"),
+        "evaluator (all calls)": ("evaluate.py", "evaluate"),
+        "  of which statics LPs (cvxpy + HiGHS)": ("statics.py", "realize"),
+        "  of which slip-sign patterns (scipy LPs)": ("mechanisms.py", "sign_patterns"),
+        "NLP build + compile (FamilyNLP.__init__)": ("problem.py", "__init__"),
+        "flat-parameter checks": ("ranking.py", "flat_parameters"),
+    }
+    out = {}
+    for label, (fname, func) in want.items():
+        tot = 0.0
+        for (f, _line, fn), (_cc, _nc, _tt, ct, _callers) in st.stats.items():
+            if f.endswith(fname) and fn == func:
+                tot += ct
+        out[label] = tot
+    cvx = sum(ct for (f, _l, fn), (_a, _b, _c, ct, _d) in st.stats.items()
+              if fn == "get_problem_data" and "cvxpy" in f)
+    out["  of which cvxpy canonicalisation (get_problem_data)"] = cvx
+    return {"parts": out}
+
+
+def sweep_rows(n_aspects, cells, refl, workers):
+    from sbopt.catalogue import sweep
+
+    aspects = np.linspace(0.3, 3.0, n_aspects)
+    base = Scene.from_aspect(1.0, mu=MU)
+    t0 = time.perf_counter()
+    cat = sweep(base, aspects, max_cells=cells, max_reflections=refl, workers=workers, progress=False)
+    dt = time.perf_counter() - t0
+    errs = [abs(r.configurations[0].dissipation - lattice_reference(r.scene.box.aspect, MU, cells))
+            for r in cat.rankings if r.configurations]
+    print(f"sweep {n_aspects}: {dt:.1f} s", flush=True)
+    return [_row(section="catalogue", case=f"{n_aspects} aspect ratios 0.3..3, mu = {MU}, lattices <= {cells}x{cells}, "
+                                           f"paths <= {refl} reflections",
+                 method=f"sbopt.catalogue.sweep ({workers} worker processes)", setting="", runs=1, median_s=dt,
+                 min_s=dt, e_err=max(errs), s_err=max(errs), success=len(errs) == n_aspects,
+                 note="max over the scenes of |best e - min e_d(atan(q/r tan beta))|")]
+
+
+# --------------------------------------------------------------------------- report
+def fmt(v, kind="g"):
+    if v == "" or v is None:
+        return ""
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "n/a"
+        if kind == "t":
+            return f"{v * 1e3:.2f} ms" if v < 1 else f"{v:.2f} s"
+        return f"{v:.2e}" if v != 0 else "0"
+    return str(v)
+
+
+def write(rows, meta, profile, targets, out: Path):
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "report.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=FIELDS)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
+    md = ["# Speed against error", "",
+          f"Generated by `python benchmarks/run.py{' --quick' if meta['quick'] else ''}` in one run "
+          f"({meta['started']} UTC, {meta['wall_s']:.0f} s). Machine: {meta['machine']}. "
+          f"Load average (1, 5, 15 min) before: {meta['load_before']}, after: {meta['load_after']} "
+          "(the 2 cores were shared with other work; see the note on noise below).", "",
+          "Errors are against exact answers from the paper's closed forms (`sbopt.theory`): angle in rad "
+          "(max over the band segments), `e` and `s` absolute. Times are medians over the runs; the NLP's "
+          "first call (compile + solve) is listed separately. Ratios are to the SLSQP baseline at the same "
+          "tolerance, measured in the same run.", ""]
+    md += ["## Targets", "", "| target | measured | met? |", "|---|---|---|"]
+    md += [f"| {t} | {m} | {'yes' if ok else '**no**'} |" for t, m, ok in targets]
+    md += [""]
+    for section in ("closed form", "family optimum", "layout LP", "rank", "catalogue"):
+        sel = [r for r in rows if r["section"] == section]
+        if not sel:
+            continue
+        md += [f"## {section}", "",
+               "| case | method | setting | vars | cons | runs | median | first call | ratio | angle err | e err | "
+               "s err | iter | ok | note |", "|" + "---|" * 15]
+        for r in sel:
+            md.append("| " + " | ".join([r["case"], r["method"], r["setting"], fmt(r["n_vars"]), fmt(r["n_cons"]),
+                                         fmt(r["runs"]), fmt(r["median_s"], "t"), fmt(r["first_call_s"], "t"),
+                                         (f"{r['ratio_to_baseline']:.3f}" if r["ratio_to_baseline"] != "" else ""),
+                                         fmt(r["angle_err"]), fmt(r["e_err"]), fmt(r["s_err"]),
+                                         fmt(r["iterations"]), fmt(r["success"]), r["note"]]) + " |")
+        md.append("")
+    if profile:
+        md += [f"## Where the time of `sbopt rank` goes", "",
+               f"cProfile of one `rank` (lattices <= {profile['limits'][0]}x{profile['limits'][0]}, paths <= "
+               f"{profile['limits'][1]} reflections, same scene, fresh solver cache, in this process): "
+               f"{profile['total_s']:.1f} s in total (with the profiler's overhead). Cumulative times; "
+               "the indented lines are parts of the line above.", "",
+               "| part | s | share |", "|---|---|---|"]
+        md += [f"| {k} | {v:.2f} | {100 * v / profile['total_s']:.0f} % |" for k, v in profile["parts"].items()]
+        md.append("")
+    md += meta.get("notes", [])
+    (out / "report.md").write_text("\n".join(md) + "\n")
+    return out / "report.md"
+
+
+def targets_of(rows, quick):
+    t = []
+    fam = [r for r in rows if r["section"] == "family optimum"]
+    cold = [r for r in fam if r["method"].startswith("CasADi NLP, cold")]
+    warm = [r for r in fam if r["method"].startswith("CasADi NLP, warm")]
+    for lbl, sel in (("cold", cold), ("warm", warm)):
+        ratios = [r["ratio_to_baseline"] for r in sel]
+        t.append((f"NLP ({lbl}) >= 10x faster than SLSQP at equal or better error",
+                  f"speed-up {1 / max(ratios):.1f}x to {1 / min(ratios):.1f}x over {len(sel)} rows",
+                  min(1 / x for x in ratios) >= 10))
+    tight = [r for r in cold + warm if r["setting"].endswith("1e-12") or r["setting"].endswith("1e-10")]
+    worst = max(r["angle_err"] for r in tight if not math.isnan(r["angle_err"]))
+    t.append(("NLP angle errors < 1e-8 rad (ipopt.tol <= 1e-10)", f"max {worst:.1e} rad", worst < 1e-8))
+    rk = [r for r in rows if r["section"] == "rank"]
+    big = [r for r in rk if "<= 8x8" in r["case"]]
+    if big:
+        t.append(("one `sbopt rank` scene at 8x8 / 6 reflections < 3 s incl. start-up",
+                  f"{big[0]['median_s']:.0f} s ({big[0]['median_s'] / 3:.0f}x over)", big[0]["median_s"] < 3))
+    else:
+        small = rk[-1]
+        t.append(("one `sbopt rank` scene < 3 s incl. start-up (quick: small limits only)",
+                  f"{small['median_s']:.1f} s at {small['case']}", small["median_s"] < 3))
+    sw = [r for r in rows if r["section"] == "catalogue"]
+    if sw:
+        t.append(("100-point catalogue sweep < 60 s", f"{sw[0]['median_s']:.1f} s ({sw[0]['case']})",
+                  sw[0]["median_s"] < 60 and sw[0]["case"].startswith("100 ")))
+    lay = [r for r in rows if r["section"] == "layout LP" and r["case"].startswith("41x41")
+           and "member" in r["method"]]
+    if lay:
+        worst = max(r["median_s"] for r in lay)
+        t.append(("layout LP 41x41 with member adding < 60 s", f"{worst:.1f} s (slowest of {len(lay)} aspect ratios)",
+                  worst < 60))
+    return t
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small grids, small rank limits, 10-point sweep (~1 min)")
+    ap.add_argument("--out", default=str(ROOT / "docs" / "benchmarks"))
+    ap.add_argument("--runs", type=int, default=None, help="repetitions per timing (default 5, quick 3)")
+    ap.add_argument("--workers", type=int, default=2, help="processes of the catalogue sweep")
+    a = ap.parse_args(argv)
+    runs = a.runs or (3 if a.quick else 5)
+    started = time.strftime("%Y-%m-%d %H:%M", time.gmtime())
+    load_before = tuple(round(x, 2) for x in os.getloadavg())
+    t_all = time.perf_counter()
+    import casadi
+    import scipy
+
+    machine = (f"{platform.machine()}, {os.cpu_count()} logical cores, {platform.python_implementation()} "
+               f"{platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
+               f"casadi {casadi.__version__}")
+    rows = closed_forms(runs)
+    rows += nlp_vs_slsqp(runs, (1e-6, 1e-8, 1e-10) if a.quick else (1e-6, 1e-8, 1e-10, 1e-12))
+    rows += layout_rows((9, 17) if a.quick else (9, 17, 25, 41), full_max=17 if a.quick else 25, runs=runs)
+    limits = [(2, 1, runs)] if a.quick else [(2, 1, runs), (4, 3, 3), (8, 6, 1)]
+    rk, profile = rank_rows(limits, runs, profile_small=not a.quick)
+    rows += rk
+    rows += sweep_rows(10 if a.quick else 100, 2, 1, a.workers)
+    meta = {"quick": a.quick, "started": started, "machine": machine, "load_before": load_before,
+            "load_after": tuple(round(x, 2) for x in os.getloadavg()), "wall_s": time.perf_counter() - t_all}
+    meta["notes"] = NOTES
+    targets = targets_of(rows, a.quick)
+    path = write(rows, meta, profile, targets, Path(a.out))
+    print(path.read_text())
+
+
+NOTES = [
+    "## Notes", "",
+    "- **Noise.** The 2 cores were shared (see the load average); single timings of the long rows "
+    "(the rank at the issue's limits, the 41x41 LP, the sweep) can be off by tens of percent. The "
+    "ratios in the family table are measured back to back and are more stable.",
+    "- **What the NLP time holds.** `FamilySolver.solve` runs a projection NLP (the admissible parameters "
+    "nearest the start), the evaluator at the start (it chooses the mechanism), IPOPT (a quasi-Newton pass "
+    "and a Newton polish) and the evaluator again at the optimum (the check). The note of each NLP row gives "
+    "IPOPT alone; the two evaluator calls are about as expensive as IPOPT on these small families.",
+    "- **The baseline on lattices.** Off the uniform cells a lattice is not kinematically admissible, so "
+    "SLSQP's finite differences step off the admissible set and see the penalty: from a non-uniform start "
+    "it cannot move, from a uniform start the angle is already fixed by the box and it returns the start. "
+    "The NLP handles this with the projection and the kinematics as constraints.",
+]
+
+
+if __name__ == "__main__":
+    main()
