@@ -254,7 +254,10 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
                    "labels": [confs[i].label for i in best],
                    "flat_params": {confs[i].label: list(confs[i].flat_params) for i in best if confs[i].flat_params}}
     else:
-        optimum = {"unique": False, "margin": None, "class": None, "labels": []}
+        # say so instead of returning an empty list silently (e.g. tan(beta) far below mu)
+        optimum = {"unique": False, "margin": None, "class": None, "labels": [],
+                   "note": f"no realizable optimum: all {len(fams)} families failed or are not realizable "
+                           "in this scene (a common cause: a box too flat for bands steeper than phi = atan(mu))"}
     limits = {"max_cells": max_cells, "max_reflections": max_reflections, "rtol": rtol, "atol": atol,
               "families": len(fams)}
     return Ranking(scene, confs, classes, optimum, limits, failed)
