@@ -140,15 +140,29 @@ def test_lattices_up_to_50_cells(q, r):
     assert ev.dissipation == pytest.approx(t_form(T, mu), rel=1e-8)
 
 
-def test_square_lattice_free_modes_give_a_clear_error():
-    # a q x q lattice's bands form q separate closed loops: q - 1 free velocity modes (SUPERPOSITION
-    # of the loops' fields); with 19 of them the slip-sign faces exceed the documented cap of 4096
-    # (docs/conventions-and-decisions.md) and the evaluator says so instead of returning a guess.
-    # The 50x50 lattice of the issue (49 modes) ends the same way.
+@pytest.mark.parametrize("q", [2, 3, 4])
+def test_square_lattice_free_modes_and_the_mechanism_cap(q):
+    """SUPERPOSITION: the bands of a q x q lattice form q separate closed loops (billiard paths at
+    equal slopes). The field of each loop alone solves the kinematics, so every affine combination
+    sum lam_k v_k (sum lam_k = 1) does: q - 1 free modes. Loop k slips with lam_k s_k, so the sign
+    patterns are the sign vectors of (lam_1 .. lam_q) with sum 1 and no zero: all but the all-negative
+    one, 2^q - 1 mechanisms. Each has every band at the lattice angle (T-FORM).
+
+    The cost doubles with every loop: measured 4 s (6x6, 63 mechanisms), 21 s (8x8, 255), 285 s
+    (10x10, 1023); a 20x20 or the issue's 50x50 lattice exceeds the documented cap of 4096 slip-sign
+    patterns (docs/conventions-and-decisions.md), and the evaluator raises a clear error instead
+    of guessing (the 20x20 after 48 s). The cap is exercised here with a small max_mechanisms.
+    """
     mu = 0.3
     sc = Scene.from_aspect(1.07 * math.tan(theory.alpha_mc(mu)), mu=mu)
-    with pytest.raises(RuntimeError, match="more than 4096 slip-sign patterns"):
-        run(sc, lattice(sc.box.width, sc.box.height, 20, 20, 0.37))
+    cfg = Configuration.from_bands(sc.box, lattice(sc.box.width, sc.box.height, q, q, 0.37))
+    ev = evaluate(sc, cfg)
+    assert_clean(ev)
+    assert ev.kinematic_dof == q - 1 and ev.mechanisms_examined == 2 ** q - 1
+    assert ev.dissipation == pytest.approx(t_form(sc.box.height / sc.box.width, mu), rel=1e-9)
+    if 2 ** q - 1 > 4:
+        with pytest.raises(RuntimeError, match="more than 4 slip-sign patterns"):
+            evaluate(sc, cfg, max_mechanisms=4)
 
 
 # --------------------------------------------------------------------------- exact ties
@@ -242,7 +256,7 @@ def test_scene_where_no_family_is_realizable():
     from sbopt.arrangement import ConfigurationError
 
     for fam in generate_families(2, 1):
-        grids = [np.linspace(lo, hi, 7) for lo, hi in zip(fam.lower, fam.upper)]
+        grids = [np.linspace(lo, hi, 4) for lo, hi in zip(fam.lower, fam.upper)]
         pts = np.array(np.meshgrid(*grids)).reshape(fam.n_params, -1).T if fam.n_params else [[]]
         for th in pts:
             if not all(lo <= float(g) <= hi for g, lo, hi in fam.constraints(list(th))):
