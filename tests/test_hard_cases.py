@@ -293,3 +293,45 @@ def test_repeated_runs_with_the_same_seed_are_identical():
     l1 = layout_search(sc, (9, 9))
     l2 = layout_search(sc, (9, 9))
     assert l1.stress_ratio == l2.stress_ratio and l1.bands == l2.bands
+
+
+# --------------------------------------------------------------------------- a solver failure
+def test_statics_lp_where_highs_ends_with_status_unknown():
+    """Regression: `sbopt rank --max-cells 8 --max-reflections 6` (tan(beta) = 0.6, mu = 0.2176) crashed
+    in the 4x8 lattice: one mechanism's force-balance LP (stored in tests/data, 154 x 190) made HiGHS end
+    with status UNKNOWN through cvxpy, which raises ValueError, not SolverError, so the Clarabel fallback
+    was skipped and the whole ranking died. Now Clarabel answers. SECOND METHOD: scipy's linprog (HiGHS
+    dual simplex and IPM, called directly) finds the same LP infeasible, so "not realizable" is right."""
+    from scipy.optimize import linprog
+
+    from sbopt.statics import ForceLayout, realize
+
+    d = np.load(__import__("pathlib").Path(__file__).parent / "data" / "statics_highs_unknown.npz")
+    A, b, fscale = d["A"], d["b"], float(d["fscale"])
+    layout = ForceLayout(int(d["n_segments"]), tuple(int(c) for c in d["comp"]),
+                         tuple(("segment" if k == 0 else "contact", int(i)) for k, i in d["static"]),
+                         tuple((int(t), int(n), float(c), float(k)) for t, n, c, k in d["cones"]))
+
+    class System:
+        rhs = list(b * fscale)
+
+        @staticmethod
+        def matrix():
+            return A
+
+    sol = realize(System(), layout, fscale)
+    assert not sol.realizable and sol.forces is None and sol.violation > 0.1
+    n = layout.size
+    rows = []
+    for jt, jn, coef, const in layout.cones:
+        for sg in (1.0, -1.0):
+            row = np.zeros(n)
+            row[jt] = sg
+            if jn >= 0:
+                row[jn] = -coef
+            rows.append((row, const))
+    bounds = [(0, None) if i < layout.n_segments + len(layout.comp) else (None, None) for i in range(n)]
+    for method in ("highs-ds", "highs-ipm"):
+        r = linprog(np.zeros(n), A_ub=np.array([r for r, _ in rows]), b_ub=[c for _, c in rows], A_eq=A, b_eq=b,
+                    bounds=bounds, method=method)
+        assert r.status == 2  # infeasible

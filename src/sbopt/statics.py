@@ -178,6 +178,21 @@ def _cone_constraints(f, layout: ForceLayout):
     return cons
 
 
+def _solve(prob) -> None:
+    """HiGHS, then Clarabel. HiGHS can end with status UNKNOWN on a badly scaled LP, which cvxpy
+    reports as ``ValueError: Cannot unpack invalid solution`` (not a ``SolverError``); that must not
+    escape as an unexplained crash of a whole ranking, nor be read as "not realizable". If both
+    solvers fail, a RuntimeError says so (the NLP driver then counts the family as failed)."""
+    errors = []
+    for solver in (LP_SOLVER, "CLARABEL"):
+        try:
+            prob.solve(solver=solver)
+            return
+        except (cp.error.SolverError, ValueError) as exc:
+            errors.append(f"{solver}: {str(exc).splitlines()[0][:120]}")
+    raise RuntimeError("statics LP: no solver gave an answer (" + "; ".join(errors) + ")")
+
+
 def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: float = 1e-8) -> StaticSolution:
     """Solve the realizability LP: ``A f = b``, ``N >= 0``, friction cones; minimise ``sum N_c``.
 
@@ -195,10 +210,7 @@ def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: 
     comp = [layout.n_segments + i for i in range(len(layout.comp))]
     obj = cp.sum(f[comp]) if comp else cp.Constant(0.0)
     prob = cp.Problem(cp.Minimize(obj), cons + [A @ f == b])
-    try:
-        prob.solve(solver=LP_SOLVER)
-    except cp.error.SolverError:
-        prob.solve(solver="CLARABEL")
+    _solve(prob)
     if prob.status == cp.OPTIMAL and f.value is not None:
         x = np.asarray(f.value, float)
         viol = float(np.max(np.abs(A @ x - b))) if len(b) else 0.0
@@ -210,6 +222,6 @@ def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: 
     # least violation
     g = cp.Variable(n)
     prob2 = cp.Problem(cp.Minimize(cp.norm1(A @ g - b)), _cone_constraints(g, layout))
-    prob2.solve(solver=LP_SOLVER)
+    _solve(prob2)
     viol = float(prob2.value) if prob2.value is not None else float("inf")
     return StaticSolution(False, None, None, viol, prob.status, determinate)
