@@ -235,26 +235,41 @@ def lattice_reference(aspect, mu, n):
     return min(vals)
 
 
-def rank_rows(limits, runs, profile_small: bool):
+def rank_rows(limits, runs, profile_small: bool, timeout: float):
     rows = []
     aspect, mu = 0.6, 0.2176
     env = dict(os.environ, PYTHONPATH=str(SRC))
     for cells, refl, reps in limits:
         cmd = [sys.executable, "-m", "sbopt.cli", "rank", "--aspect", str(aspect), "--mu", str(mu),
                "--max-cells", str(cells), "--max-reflections", str(refl), "--top", "3"]
-        ts, out = [], None
+        from sbopt.ranking import generate_families
+
+        n_fam = len(generate_families(cells, refl))
+        case = (f"tan(beta) = {aspect}, mu = {mu}, lattices <= {cells}x{cells}, paths <= {refl} reflections "
+                f"({n_fam} families)")
+        ts, out, failure = [], None, None
         for _ in range(reps):
             t0 = time.perf_counter()
-            p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT)
+            try:
+                p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=timeout)
+            except subprocess.TimeoutExpired:
+                failure = f"killed at the timeout of {timeout:.0f} s: did not finish"
+                ts.append(time.perf_counter() - t0)
+                break
             ts.append(time.perf_counter() - t0)
             if p.returncode:
-                raise RuntimeError(p.stderr)
+                failure = f"exit {p.returncode}: {p.stderr.strip().splitlines()[-1][:200]}"
+                break
             out = json.loads(p.stdout)
+        if failure:
+            rows.append(_row(section="rank", case=case, method="sbopt rank (subprocess, start-up included)",
+                             runs=len(ts), median_s=statistics.median(ts), min_s=min(ts), success=False,
+                             note=failure))
+            print(f"rank {cells}/{refl}: {failure}", flush=True)
+            continue
         best = out["configurations"][0]
         ref = lattice_reference(aspect, mu, cells)
-        rows.append(_row(section="rank", case=f"tan(beta) = {aspect}, mu = {mu}, lattices <= {cells}x{cells}, "
-                                              f"paths <= {refl} reflections ({out['limits']['families']} families)",
-                         method="sbopt rank (subprocess, start-up included)", setting="",
+        rows.append(_row(section="rank", case=case, method="sbopt rank (subprocess, start-up included)", setting="",
                          runs=reps, median_s=statistics.median(ts), min_s=min(ts),
                          e_err=abs(best["dissipation"] - ref), s_err=abs(best["stress_ratio"] - 1 - ref),
                          success=True,
@@ -405,10 +420,13 @@ def targets_of(rows, quick):
     rk = [r for r in rows if r["section"] == "rank"]
     big = [r for r in rk if "<= 8x8" in r["case"]]
     if big:
-        t.append(("one `sbopt rank` scene at 8x8 / 6 reflections < 3 s incl. start-up",
-                  f"{big[0]['median_s']:.0f} s ({big[0]['median_s'] / 3:.0f}x over)", big[0]["median_s"] < 3))
+        b = big[0]
+        got = (f"{b['median_s']:.0f} s ({b['median_s'] / 3:.0f}x over)" if b["success"]
+               else f"> {b['median_s']:.0f} s ({b['note']})")
+        t.append(("one `sbopt rank` scene at 8x8 / 6 reflections < 3 s incl. start-up", got,
+                  b["success"] and b["median_s"] < 3))
     else:
-        small = rk[-1]
+        small = rk[0]
         t.append(("one `sbopt rank` scene < 3 s incl. start-up (quick: small limits only)",
                   f"{small['median_s']:.1f} s at {small['case']}", small["median_s"] < 3))
     sw = [r for r in rows if r["section"] == "catalogue"]
@@ -430,6 +448,8 @@ def main(argv=None):
     ap.add_argument("--out", default=str(ROOT / "docs" / "benchmarks"))
     ap.add_argument("--runs", type=int, default=None, help="repetitions per timing (default 5, quick 3)")
     ap.add_argument("--workers", type=int, default=2, help="processes of the catalogue sweep")
+    ap.add_argument("--rank-timeout", type=float, default=900.0,
+                    help="seconds after which one `sbopt rank` subprocess is killed and reported as not finished")
     a = ap.parse_args(argv)
     runs = a.runs or (3 if a.quick else 5)
     started = time.strftime("%Y-%m-%d %H:%M", time.gmtime())
@@ -444,8 +464,8 @@ def main(argv=None):
     rows = closed_forms(runs)
     rows += nlp_vs_slsqp(runs, (1e-6, 1e-8, 1e-10) if a.quick else (1e-6, 1e-8, 1e-10, 1e-12))
     rows += layout_rows((9, 17) if a.quick else (9, 17, 25, 41), full_max=17 if a.quick else 25, runs=runs)
-    limits = [(2, 1, runs)] if a.quick else [(2, 1, runs), (4, 3, 3), (8, 6, 1)]
-    rk, profile = rank_rows(limits, runs, profile_small=not a.quick)
+    limits = [(2, 1, runs)] if a.quick else [(2, 1, runs), (4, 3, 2), (8, 6, 1)]
+    rk, profile = rank_rows(limits, runs, profile_small=not a.quick, timeout=a.rank_timeout)
     rows += rk
     rows += sweep_rows(10 if a.quick else 100, 2, 1, a.workers)
     meta = {"quick": a.quick, "started": started, "machine": machine, "load_before": load_before,
