@@ -303,25 +303,33 @@ def profile_rank(cells, refl):
 def breakdown(st: pstats.Stats) -> dict:
     """Cumulative seconds of the parts of a rank (they overlap where noted)."""
     want = {
-        "IPOPT solves (NLP passes)": ("problem.py", "solve"),
-        "projection NLP": ("optimize.py", "_project"),
-        "evaluator (all calls)": ("evaluate.py", "evaluate"),
-        "  of which statics LPs (cvxpy + HiGHS)": ("statics.py", "realize"),
-        "  of which slip-sign patterns (scipy LPs)": ("mechanisms.py", "sign_patterns"),
-        "NLP build + compile (FamilyNLP.__init__)": ("problem.py", "__init__"),
-        "flat-parameter checks": ("ranking.py", "flat_parameters"),
+        "NLP passes (FamilyNLP.solve: IPOPT)": ("sbopt/nlp/problem.py", "solve"),
+        "projection NLP": ("sbopt/nlp/optimize.py", "_project"),
+        "evaluator (all calls)": ("sbopt/evaluate.py", "evaluate"),
+        "  of which statics LPs (cvxpy + HiGHS)": ("sbopt/statics.py", "realize"),
+        "  of which slip-sign patterns (scipy LPs)": ("sbopt/mechanisms.py", "sign_patterns"),
+        "NLP build + compile (FamilyNLP.__init__)": ("sbopt/nlp/problem.py", "__init__"),
+        "flat-parameter checks": ("sbopt/ranking.py", "flat_parameters"),
     }
     out = {}
     for label, (fname, func) in want.items():
         tot = 0.0
         for (f, _line, fn), (_cc, _nc, _tt, ct, _callers) in st.stats.items():
-            if f.endswith(fname) and fn == func:
+            if f.replace("\\", "/").endswith(fname) and fn == func:
                 tot += ct
         out[label] = tot
     cvx = sum(ct for (f, _l, fn), (_a, _b, _c, ct, _d) in st.stats.items()
               if fn == "get_problem_data" and "cvxpy" in f)
-    out["  of which cvxpy canonicalisation (get_problem_data)"] = cvx
-    return {"parts": out}
+    lp = sum(ct for (f, _l, fn), (_a, _b, _c, ct, _d) in st.stats.items()
+             if fn == "linprog" and f.endswith("_linprog.py"))
+    order = []
+    for k, v in out.items():
+        order.append((k, v))
+        if k.startswith("  of which statics"):
+            order.append(("    of which cvxpy canonicalisation (get_problem_data)", cvx))
+        if k.startswith("  of which slip-sign"):
+            order.append(("    of which scipy linprog calls", lp))
+    return {"parts": dict(order)}
 
 
 def sweep_rows(n_aspects, cells, refl, workers):
