@@ -88,3 +88,17 @@ def test_evaluate_bad_input(tmp_path, content, needle):
 def test_theory_bad_input(args):
     r = sbopt(*args)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+
+
+def test_numerical_failure_is_one_line_exit_1(monkeypatch, capsys):
+    # a RuntimeError from the numerics (valid input) is reported in one line with exit code 1
+    import sbopt.cli as cli
+
+    def boom(args):
+        raise RuntimeError("more than 4096 slip-sign patterns")
+
+    monkeypatch.setattr(cli, "cmd_theory", boom)
+    parser_args = ["theory", "--mu", "0.3"]
+    assert cli.main(parser_args) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "4096" in err[0]

@@ -1,7 +1,9 @@
 """The ``sbopt`` command line: a thin layer over the library, JSON on stdout.
 
 Bad input (a missing file, bad JSON, a missing or invalid field, an invalid layout)
-prints one line on stderr naming the problem and exits with code 2, no traceback.
+prints one line on stderr naming the problem and exits with code 2, no traceback. Valid
+input that the numerics cannot finish (e.g. more slip-sign mechanisms than the cap)
+prints one line ``sbopt: failed: ...`` and exits with code 1.
 """
 
 from __future__ import annotations
@@ -210,6 +212,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         fail(str(exc))
     except (OSError, ValueError) as exc:
         fail(f"{type(exc).__name__}: {exc}")
+    except RuntimeError as exc:  # valid input the numerics could not finish (e.g. the mechanism cap)
+        print(f"sbopt: failed: {exc}", file=sys.stderr)
+        return 1
     json.dump(result, sys.stdout, indent=2, allow_nan=False)
     sys.stdout.write("\n")
     return 0
