@@ -34,7 +34,7 @@ from sbopt.mechanisms import sign_patterns
 from sbopt.scene import COMPRESSING_WALLS, Scene
 from sbopt.statics import StaticSolution, realize, statics_system
 
-__all__ = ["Evaluation", "evaluate"]
+__all__ = ["Evaluation", "evaluate", "slip_signs"]
 
 
 @dataclass(frozen=True)
@@ -123,7 +123,8 @@ class Evaluation:
         return out
 
 
-def _signs(x: np.ndarray, tol: float) -> np.ndarray:
+def slip_signs(x: np.ndarray, tol: float) -> np.ndarray:
+    """Sign of each slip (-1, 0, +1); a slip of magnitude <= ``tol`` counts as zero."""
     return np.where(np.abs(x) <= tol, 0, np.sign(x)).astype(int)
 
 
@@ -160,8 +161,8 @@ def evaluate(scene: Scene, config: Configuration, tol: float = 1e-9, max_mechani
     best: tuple[StaticSolution, np.ndarray] | None = None
     least_violation = np.inf
     for v in patterns:
-        seg_s = _signs(D @ v, vscale * tol * 10)
-        con_s = _signs(W @ v, vscale * tol * 10)
+        seg_s = slip_signs(D @ v, vscale * tol * 10)
+        con_s = slip_signs(W @ v, vscale * tol * 10)
         system, layout = statics_system(topo, config.normals, config.tangents, config.contact_lengths,
                                         seg_s, con_s, scene.mu, scene.wall_friction, scene.sigma_xx, frictional)
         sol = realize(system, layout, fscale, tol * 10)

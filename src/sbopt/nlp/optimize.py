@@ -36,7 +36,7 @@ import numpy as np
 
 from sbopt.arrangement import ConfigurationError
 from sbopt.configuration import Configuration
-from sbopt.evaluate import Evaluation, evaluate
+from sbopt.evaluate import Evaluation, evaluate, slip_signs
 from sbopt.families.base import Family
 from sbopt.geometry import geometry
 from sbopt.kinematics import kinematic_system
@@ -153,7 +153,7 @@ class _Projection:
 
 
 def _signs(x: np.ndarray, tol: float) -> tuple[int, ...]:
-    return tuple(int(s) for s in np.where(np.abs(x) <= tol, 0, np.sign(x)))
+    return tuple(int(s) for s in slip_signs(x, tol))
 
 
 def _merge_segments(bands, tol):
