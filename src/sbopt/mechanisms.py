@@ -136,27 +136,26 @@ def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096) -> lis
     bound = 1e3 * scale
     out: list[np.ndarray] = []
 
-    def dfs(prefix: list[int]) -> None:
+    def dfs(prefix: list[int], r) -> None:
+        # ``r`` is the margin LP of ``prefix``, solved by the caller when it checked the prefix
         if len(out) >= max_patterns:
             return
         k = len(prefix)
         if k == len(rows):
-            r = _feasible(G, c, prefix, bound, scale)
-            if r is not None and (r[1] > zero_tol or all(s == 0 for s in prefix)):
-                t = _central(G, c, prefix, min(r[1], scale) / 2, bound)
-                out.append(v0 + Z @ (r[0] if t is None else t))
+            t = _central(G, c, prefix, min(r[1], scale) / 2, bound)
+            out.append(v0 + Z @ (r[0] if t is None else t))
             return
         for s in allowed[k]:
             trial = prefix + [s]
-            r = _feasible(G[: k + 1], c[: k + 1], trial, bound, scale)
-            if r is None:
+            rt = _feasible(G[: k + 1], c[: k + 1], trial, bound, scale)
+            if rt is None:
                 continue
             strict = any(x != 0 for x in trial)
-            if strict and r[1] <= zero_tol:
+            if strict and rt[1] <= zero_tol:
                 continue
-            dfs(trial)
+            dfs(trial, rt)
 
-    dfs([])
+    dfs([], None)
     if len(out) >= max_patterns:
         raise RuntimeError(
             f"more than {max_patterns} slip-sign patterns: the layout has too many free velocity modes"
