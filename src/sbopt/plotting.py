@@ -21,6 +21,13 @@ __all__ = ["quadrant_colour", "plot_configuration", "plot_stress_ratio_curve", "
 _QUADRANT = {"north": "#d62728", "east": "#f2c80f", "south": "#2ca02c", "west": "#222222"}
 
 
+def _save(fig, path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return Path(path)
+
+
 def quadrant_colour(v) -> str:
     """Colour of a velocity by the quadrant it points to (paper: red-north, yellow-east, ...)."""
     vx, vy = float(v[0]), float(v[1])
@@ -50,10 +57,7 @@ def plot_configuration(config, scene, path, evaluation=None, title: str | None =
     ax.set_ylim(-0.02 * scene.box.height, 1.02 * scene.box.height)
     s = "" if ev.stress_ratio is None else f"  s = {ev.stress_ratio:.4f}"
     ax.set_title((title or "") + s, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path)
 
 
 def _best(cat):
@@ -85,10 +89,7 @@ def plot_stress_ratio_curve(cat, path) -> Path:
     ax.set_xlabel("tan(beta) = Ly / Lx")
     ax.set_ylabel("stress ratio s")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path)
 
 
 def plot_class_dissipation(cat, path, n: int = 3) -> Path:
@@ -101,7 +102,4 @@ def plot_class_dissipation(cat, path, n: int = 3) -> Path:
     ax.set_xlabel("tan(beta)")
     ax.set_ylabel("e = Edot / (|eps| sigma_xx V)")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return Path(path)
+    return _save(fig, path)
