@@ -38,15 +38,17 @@ def test_lambda_reaches_alpha_mc(mu, start):
     _check_against_evaluator(res, sc)
 
 
+@pytest.mark.parametrize("symmetry", ["off", "auto"])
 @pytest.mark.parametrize("q, r", [(2, 1), (1, 2), (3, 2), (2, 3)])
-def test_lattice_at_exact_ratio_finds_uniform_cells_at_alpha_mc(q, r):
+def test_lattice_at_exact_ratio_finds_uniform_cells_at_alpha_mc(q, r, symmetry):
     # tan(alpha_MC) / tan(beta) = q / r: the uniform lattice has all bands at alpha_MC (paper)
     mu = 0.3
     a = theory.alpha_mc(mu)
     sc = Scene.from_aspect(math.tan(a) * r / q, mu=mu)
     fam = lattice(q, r)
     # the family is not convex in theta: the default start (uniform) and two random starts
-    res = FamilySolver(fam).solve(sc, multistart=2, seed=3)
+    # "off": the NLP itself must find the uniform cells; "auto": the symmetric optimum, checked
+    res = FamilySolver(fam, symmetry=symmetry).solve(sc, multistart=2, seed=3)
     assert res.success
     assert np.max(np.abs(res.angles - a)) < 1e-8
     assert res.value("theta")[: q - 1] == pytest.approx([1 / q] * (q - 1), abs=1e-8)
@@ -105,7 +107,8 @@ def test_model_only_what_the_scene_needs():
 
 
 def test_one_solver_serves_a_sweep_with_warm_start():
-    solver = FamilySolver(LAMBDA)
+    # full parameter space: the NLP itself must find t = 1/2 (the symmetric reduction would fix it)
+    solver = FamilySolver(LAMBDA, symmetry="off")
     prev = None
     mu = 0.3
     for t in (0.5, 0.6, 0.7):

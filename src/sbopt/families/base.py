@@ -49,6 +49,8 @@ class Family:
     theta0 : the family's default start (e.g. evenly spaced vertices, uniform cells).
     build : ``build(theta, Lx, Ly) -> list of polylines``, arithmetic only.
     constraints : ``constraints(theta) -> list of (expr, lo, hi)``.
+    symmetries : the box transforms that map the family onto itself, as affine maps of
+        ``theta`` (:class:`sbopt.families.symmetry.Symmetry`); empty when none is declared.
     """
 
     name: str
@@ -60,6 +62,7 @@ class Family:
     build: Callable[[Sequence[Any], Any, Any], list] = field(compare=False, repr=False)
     constraints: Callable[[Sequence[Any]], list] = field(default=lambda theta: [], compare=False, repr=False)
     meta: tuple = ()
+    symmetries: tuple = field(default=(), compare=False, repr=False)
 
     @property
     def n_params(self) -> int:

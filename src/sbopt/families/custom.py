@@ -8,10 +8,12 @@ away from the corners. ``"free": false`` pins the vertex at ``c`` on that wall.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any, Mapping, Sequence
 
 from sbopt.arrangement import ConfigurationError
 from sbopt.families.base import CORNER_MARGIN, Family, wall_point
+from sbopt.families.symmetry import wall_vertex_symmetries
 from sbopt.scene import WALLS, Box
 
 __all__ = ["free_vertex_family"]
@@ -63,4 +65,8 @@ def free_vertex_family(bands: Sequence[Sequence[Any]], box: Box, margin: float =
         return out
 
     n = len(names)
-    return Family("custom", "custom", tuple(names), (margin,) * n, (1.0 - margin,) * n, tuple(theta0), build)
+    fam = Family("custom", "custom", tuple(names), (margin,) * n, (1.0 - margin,) * n, tuple(theta0), build)
+    walls = [None] * n
+    for (b, i), k in slots.items():
+        walls[k] = spec[b][i][1]
+    return replace(fam, symmetries=wall_vertex_symmetries(fam, walls, box))

@@ -12,6 +12,7 @@ kink at the cell boundaries unless neighbouring cells have the same shape).
 from __future__ import annotations
 
 from sbopt.families.base import CORNER_MARGIN, Family
+from sbopt.families.symmetry import lattice_symmetries
 
 __all__ = ["lattice"]
 
@@ -70,4 +71,5 @@ def lattice(q: int, r: int, margin: float = CORNER_MARGIN) -> Family:
             out.append((1.0 - sum(th[q - 1 : q + r - 2]), margin, 1.0))
         return out
 
-    return Family(f"lattice {q}x{r}", "lattice", names, lower, upper, theta0, build, constraints, (("q", q), ("r", r)))
+    return Family(f"lattice {q}x{r}", "lattice", names, lower, upper, theta0, build, constraints, (("q", q), ("r", r)),
+                  symmetries=lattice_symmetries(q, r))

@@ -16,6 +16,7 @@ import itertools
 from typing import Iterator
 
 from sbopt.families.base import CORNER_MARGIN, Family, wall_point
+from sbopt.families.symmetry import path_symmetries
 
 __all__ = ["path_family", "reflecting_paths", "CORNERS"]
 
@@ -90,7 +91,8 @@ def path_family(walls, start: str | None = None, end: str | None = None, margin:
     name = f"path {code} (closed)" if closed else f"path {start}{'-' + code if code else ''}-{end}"
     n = len(walls)
     return Family(name, "path", names, (margin,) * n, (1.0 - margin,) * n, _positions(walls, closed), build,
-                  meta=(("walls", walls), ("start", start), ("end", end)))
+                  meta=(("walls", walls), ("start", start), ("end", end)),
+                  symmetries=path_symmetries(walls, start, end))
 
 
 def _canonical(walls, start, end):

@@ -28,7 +28,7 @@ Examples
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Mapping
 
 import casadi as ca
@@ -36,14 +36,20 @@ import numpy as np
 
 from sbopt.arrangement import ConfigurationError
 from sbopt.configuration import Configuration
+from sbopt.errors import InputError
 from sbopt.evaluate import Evaluation, evaluate, slip_signs
 from sbopt.families.base import Family
+from sbopt.families.symmetry import Reduction
+from sbopt.families.symmetry import reduction as symmetry_reduction
 from sbopt.geometry import geometry
 from sbopt.kinematics import kinematic_system
-from sbopt.nlp.problem import IPOPT_OPTIONS, LBFGS, FamilyNLP, Mechanism, independent_rows, scene_parameters
+from sbopt.nlp.problem import (IPOPT_OPTIONS, LBFGS, FamilyNLP, Mechanism, independent_rows, reduced_parameters,
+                               scene_parameters)
 from sbopt.scene import COMPRESSING_WALLS, Scene
 
-__all__ = ["OptimizationResult", "FamilySolver", "optimize"]
+__all__ = ["OptimizationResult", "FamilySolver", "optimize", "SYMMETRY_MODES"]
+
+SYMMETRY_MODES = ("auto", "require", "off")
 
 
 @dataclass(frozen=True)
@@ -71,6 +77,11 @@ class OptimizationResult:
     notes: tuple[str, ...] = ()
     x: np.ndarray | None = field(repr=False, default=None)
     boundary: tuple | None = field(repr=False, default=None)
+    symmetry: tuple[str, ...] = ()
+    symmetry_check: str = "none"
+    reduction: Reduction | None = field(repr=False, default=None)
+    reference: Configuration | None = field(repr=False, default=None)
+    mechanism: Mechanism | None = field(repr=False, default=None)
 
     def value(self, name: str) -> np.ndarray:
         """``theta``, ``v`` (domain velocities, x/y interleaved), ``N``, ``Nc``, ``T``, ``slip``, ``angles``."""
@@ -92,6 +103,7 @@ class OptimizationResult:
             "stress_ratio": self.stress_ratio,
             "stress_ratio_walls": self.stress_ratio_walls,
             "nlp": {"variables": self.n_vars, "constraints": self.n_cons},
+            "symmetry": {"transforms": list(self.symmetry), "check": self.symmetry_check},
             "realizable": bool(self.check.realizable) if self.check is not None else False,
             "topology_preserved": self.topology_preserved,
             "degenerate": self.degenerate,
@@ -102,14 +114,16 @@ class OptimizationResult:
 class _Projection:
     """min |theta - theta0|^2 subject to the kinematics of the reference topology."""
 
-    def __init__(self, family: Family, reference: Configuration, scene: Scene):
+    def __init__(self, family: Family, reference: Configuration, scene: Scene, reduction: Reduction | None = None):
         topo = reference.topology
+        self.reduction = reduction
+        self.n = family.n_params if reduction is None else reduction.n_free
         p = ca.SX.sym("p", 5)
-        t0 = ca.SX.sym("t0", family.n_params)
-        th = ca.SX.sym("theta", family.n_params)
+        t0 = ca.SX.sym("t0", self.n)
+        th = ca.SX.sym("theta", self.n)
         v = ca.SX.sym("v", 2 * topo.n_domains)
         Lx, Ly = p[3], p[4]
-        theta = [th[i] for i in range(family.n_params)]
+        theta = reduced_parameters(th, family.n_params, reduction)
         geo = geometry(reference, family.build(theta, Lx, Ly), Lx, Ly)
         g = [kinematic_system(topo, geo.normals, Lx / 2, Ly / 2).residual(v)]
         lbg = [0.0] * g[0].shape[0]
@@ -118,15 +132,19 @@ class _Projection:
             g.append(ca.vec(ca.SX(expr)))
             lbg.append(lo)
             ubg.append(hi)
+        for i in (reduction.dependent if reduction is not None else ()):
+            g.append(ca.vec(ca.SX(theta[i])))
+            lbg.append(family.lower[i])
+            ubg.append(family.upper[i])
         obj = ca.sumsqr(th - t0) + 1e-10 * ca.sumsqr(v)
-        self.n = family.n_params
         self.nv = 2 * topo.n_domains
         G = ca.vertcat(*g)
         lbg, ubg = np.array(lbg, float), np.array(ubg, float)
         # reference point for the choice of independent rows: the start and its least-squares velocities
         A = kinematic_system(topo, reference.normals, scene.box.width / 2, scene.box.height / 2)
         v_ref = np.linalg.lstsq(A.matrix(), np.asarray(A.rhs, float), rcond=None)[0]
-        th_ref = np.array(family.theta0 if len(family.theta0) == self.n else np.zeros(self.n))
+        th_ref = np.array(family.theta0 if len(family.theta0) == family.n_params else np.zeros(family.n_params))
+        th_ref = th_ref if reduction is None else reduction.restrict(th_ref)
         x_ref = np.concatenate([th_ref, v_ref])
         p_ref = np.concatenate([scene_parameters(scene), th_ref])
         keep = independent_rows(G, ca.vertcat(th, v), ca.vertcat(p, t0), lbg, ubg, x_ref, p_ref)
@@ -135,11 +153,15 @@ class _Projection:
                         ca.nlpsol("proj_lbfgs", "ipopt", prob, {**IPOPT_OPTIONS, **LBFGS})]
         self._g_all = ca.Function("g_all", [ca.vertcat(th, v), ca.vertcat(p, t0)], [G])
         self._lb_all, self._ub_all = lbg, ubg
-        self.lbx = np.concatenate([family.lower, np.full(self.nv, -np.inf)])
-        self.ubx = np.concatenate([family.upper, np.full(self.nv, np.inf)])
+        free = list(range(family.n_params)) if reduction is None else list(reduction.free)
+        self.lbx = np.concatenate([np.asarray(family.lower, float)[free], np.full(self.nv, -np.inf)])
+        self.ubx = np.concatenate([np.asarray(family.upper, float)[free], np.full(self.nv, np.inf)])
         self.lbg, self.ubg = lbg[keep], ubg[keep]
 
     def __call__(self, scene: Scene, theta0: np.ndarray) -> tuple[np.ndarray, bool]:
+        """The admissible parameters nearest ``theta0`` (full vectors in and out) and whether found."""
+        red = self.reduction
+        theta0 = np.asarray(theta0, float) if red is None else red.restrict(theta0)
         x0 = np.concatenate([theta0, np.zeros(self.nv)])
         pp = np.concatenate([scene_parameters(scene), theta0])
         for solver in self.solvers:
@@ -147,9 +169,10 @@ class _Projection:
             x = np.asarray(sol["x"]).ravel()
             g = np.asarray(self._g_all(x, pp)).ravel()
             viol = float(np.max(np.concatenate([[0.0], self._lb_all - g, g - self._ub_all])))
+            theta = x[: self.n] if red is None else red.expand(x[: self.n])
             if bool(solver.stats().get("success", False)) and viol <= 1e-9 * scene.box.size:
-                return x[: self.n], True
-        return x[: self.n], False
+                return theta, True
+        return theta, False
 
 
 def _signs(x: np.ndarray, tol: float) -> tuple[int, ...]:
@@ -178,40 +201,69 @@ class FamilySolver:
     family : Family
     options : extra CasADi/IPOPT options (e.g. ``{"ipopt.tol": 1e-8}``).
     angle_margin : ``sin(alpha) - mu cos(alpha)`` must stay above it on sliding segments.
+    symmetry : how the family's symmetries (:mod:`sbopt.families.symmetry`) are used.
+        ``"auto"`` (default): when a start is symmetric under some of them, the NLP runs on
+        their fixed points (only the free parameters are variables), then a *symmetry-breaking
+        check* solves the full NLP from the optimum pushed off the fixed points in a random
+        direction (``seed``); if that finds a lower ``e``, the asymmetric optimum is returned and
+        the note says so. ``"require"``: the symmetric optimum, without the check. ``"off"``:
+        the full parameter space always.
+    breaking_step : how far (in wall fractions, max norm) the check pushes the parameters.
     """
 
-    def __init__(self, family: Family, options: dict | None = None, angle_margin: float = 1e-6):
+    def __init__(self, family: Family, options: dict | None = None, angle_margin: float = 1e-6,
+                 symmetry: str = "auto", breaking_step: float = 0.02):
         self.family = family
         self.options = options or {}
         self.angle_margin = angle_margin
+        self.symmetry = _mode(symmetry)
+        if not (isinstance(breaking_step, (int, float)) and 0.0 < breaking_step < 0.5):
+            raise InputError(f"breaking_step must be a number in (0, 0.5), got {breaking_step!r}")
+        self.breaking_step = float(breaking_step)
         self._nlps: dict[tuple, FamilyNLP] = {}
-        self._proj: dict[str, _Projection] = {}
+        self._proj: dict[tuple, _Projection] = {}
 
-    def _nlp(self, reference: Configuration, mech: Mechanism, x_ref, p_ref) -> FamilyNLP:
-        key = (reference.canonical_key(symmetric=False), len(reference.segments), mech)
+    def _nlp(self, reference: Configuration, mech: Mechanism, x_ref, p_ref, red: Reduction | None) -> FamilyNLP:
+        key = (reference.canonical_key(symmetric=False), len(reference.segments), mech, red)
         if key not in self._nlps:
-            self._nlps[key] = FamilyNLP(self.family, reference, mech, x_ref, p_ref, self.angle_margin, self.options)
+            self._nlps[key] = FamilyNLP(self.family, reference, mech, x_ref, p_ref, self.angle_margin, self.options,
+                                        reduction=red)
         return self._nlps[key]
 
-    def _project(self, reference: Configuration, scene: Scene, theta0: np.ndarray):
-        key = reference.canonical_key(symmetric=False)
+    def _project(self, reference: Configuration, scene: Scene, theta0: np.ndarray, red: Reduction | None):
+        key = (reference.canonical_key(symmetric=False), red)
         if key not in self._proj:
-            self._proj[key] = _Projection(self.family, reference, scene)
+            self._proj[key] = _Projection(self.family, reference, scene, red)
         return self._proj[key](scene, theta0)
 
-    def solve(self, scene: Scene, theta0=None, warm: OptimizationResult | None = None,
-              multistart: int = 0, seed: int | None = None) -> OptimizationResult:
-        """Best result over the start ``theta0`` (or the family's default, or ``warm``) and
-        ``multistart`` random starts drawn with ``seed``."""
+    def reduction_at(self, theta) -> Reduction | None:
+        """The fixed points of the family's symmetries that ``theta`` has (None: no symmetry applies)."""
         fam = self.family
+        if not fam.n_params or not fam.symmetries:
+            return None
+        return symmetry_reduction(fam.symmetries, fam.n_params, np.asarray(theta, float))
+
+    def solve(self, scene: Scene, theta0=None, warm: OptimizationResult | None = None,
+              multistart: int = 0, seed: int | None = None, symmetry: str | None = None) -> OptimizationResult:
+        """Best result over the start ``theta0`` (or the family's default, or ``warm``) and
+        ``multistart`` random starts drawn with ``seed``; ``symmetry`` overrides the solver's mode."""
+        fam = self.family
+        mode = self.symmetry if symmetry is None else _mode(symmetry)
         starts = [np.asarray(theta0 if theta0 is not None else (warm.theta if warm is not None else fam.theta0), float)]
         rng = np.random.default_rng(seed)
         starts += [fam.random_theta(rng) for _ in range(multistart)]
         best: OptimizationResult | None = None
         failures = []
         for k, th0 in enumerate(starts):
+            red = self.reduction_at(th0) if mode != "off" else None
             try:
-                res = self._solve_from(scene, th0, warm if k == 0 else None)
+                res = self._resume(scene, warm, red) if k == 0 and theta0 is None else None
+                if res is None:
+                    res = self._solve_from(scene, th0, warm if k == 0 else None, red)
+                if red is not None and not res.success and mode == "auto":
+                    res = self._solve_from(scene, th0, None, None)  # the symmetric NLP failed: full space
+                elif red is not None and mode == "auto":
+                    res = self._breaking_check(scene, res, red, np.random.default_rng(rng.integers(2**32)))
             except (ConfigurationError, RuntimeError) as exc:
                 failures.append(str(exc))
                 continue
@@ -221,15 +273,72 @@ class FamilySolver:
             raise RuntimeError(f"{fam.name}: no start gave an admissible layout ({'; '.join(failures[:3])})")
         return best
 
-    def _solve_from(self, scene: Scene, th0: np.ndarray, warm: OptimizationResult | None) -> OptimizationResult:
+    def _resume(self, scene: Scene, warm: OptimizationResult | None, red: Reduction | None):
+        """A sweep's next scene: the neighbour's compiled NLP (same topology and mechanism) from its
+        solution, without projection or start evaluation (cvxpy's ``Parameter`` reuse). None when
+        there is nothing to resume or the resumed solve does not succeed with the same topology."""
+        if warm is None or warm.x is None or warm.reference is None or warm.mechanism is None:
+            return None
+        if warm.reduction != red or warm.family != self.family.name:
+            return None
+        nlp = self._nlp(warm.reference, warm.mechanism, warm.x, scene_parameters(scene), red)
+        if len(warm.x) != nlp.n_vars:
+            return None
+        res = self._finish(scene, nlp, nlp.solve(scene, warm.x), warm.reference, warm.mechanism,
+                           ["resumed from the neighbouring scene's solution (same topology and mechanism)"], red)
+        # the evaluator chooses the least-dissipating mechanism at theta*: agreeing with it means the
+        # neighbour's mechanism is still the right one here
+        ok = (res.success and res.topology_preserved and res.check is not None and res.check.realizable
+              and abs(res.check.dissipation - res.dissipation) <= 1e-9 * max(1.0, abs(res.dissipation)))
+        return res if ok else None
+
+    def _breaking_check(self, scene: Scene, res: OptimizationResult, red: Reduction,
+                        rng: np.random.Generator) -> OptimizationResult:
+        """Solve the full NLP from the symmetric optimum pushed off the fixed points; keep the lower ``e``.
+
+        A symmetric stationary point is stationary in the full space too (symmetric criticality),
+        so IPOPT started exactly on it would not move; the push tests whether it is a minimum
+        or a saddle among asymmetric layouts.
+        """
+        fam = self.family
+        T = np.asarray(red.matrix, float).reshape(fam.n_params, red.n_free)
+        r = rng.standard_normal(fam.n_params)
+        d = r - T @ np.linalg.lstsq(T, r, rcond=None)[0] if red.n_free else r
+        theta_p = np.clip(res.theta + self.breaking_step * d / max(np.max(np.abs(d)), 1e-300),
+                          np.array(fam.lower), np.array(fam.upper))
+        reference, mech = res.reference, res.mechanism
+        n_sym = red.n_free
+        x0 = np.concatenate([theta_p, res.x[n_sym:]])
+        try:
+            nlp = self._nlp(reference, mech, x0, scene_parameters(scene), None)
+            cand = self._finish(scene, nlp, nlp.solve(scene, x0), reference, mech, [], None)
+        except (ConfigurationError, RuntimeError) as exc:
+            return replace(res, notes=res.notes + (f"symmetry-breaking check not possible ({exc})",),
+                           symmetry_check="failed")
+        tol = 1e-10 + 1e-7 * abs(res.dissipation)
+        usable = cand.success and cand.check is not None and cand.check.realizable
+        if usable and cand.dissipation < res.dissipation - tol:
+            return replace(cand, symmetry_check="broken", notes=cand.notes + (
+                f"symmetry broken: the optimum on the fixed points of {', '.join(red.transforms)} has "
+                f"e = {res.dissipation:.12g}; from a perturbed start the full NLP found e = {cand.dissipation:.12g}",))
+        what = f"e = {cand.dissipation:.12g}" if usable else f"no better realizable point ({cand.status})"
+        return replace(res, symmetry_check="stable", notes=res.notes + (
+            f"symmetric under {', '.join(red.transforms)} ({red.n_free} of {fam.n_params} parameters free); "
+            f"the full NLP from a perturbed start gave {what}, not lower",))
+
+    def _solve_from(self, scene: Scene, th0: np.ndarray, warm: OptimizationResult | None,
+                    red: Reduction | None = None) -> OptimizationResult:
         fam = self.family
         box = scene.box
         reference = fam.configuration(th0, box)
         notes = []
-        if fam.n_params:
-            th1, ok = self._project(reference, scene, th0)
+        if fam.n_params and (red is None or red.n_free):
+            th1, ok = self._project(reference, scene, th0, red)
             if not ok:
                 raise RuntimeError(f"{fam.name}: no admissible parameters near the start")
+            reference = fam.configuration(th1, box)
+        elif fam.n_params:
+            th1 = red.expand(np.zeros(0))  # the symmetry fixes every parameter
             reference = fam.configuration(th1, box)
         else:
             th1 = np.zeros(0)
@@ -245,9 +354,10 @@ class FamilySolver:
         _, lay = statics_system(reference.topology, reference.normals, reference.tangents,
                                 reference.contact_lengths, mech.segment_signs, mech.contact_signs,
                                 scene.mu, scene.wall_friction, scene.sigma_xx, mech.frictional)
-        n_th, n_v = fam.n_params, 2 * len(reference.domains)
+        start = th1 if red is None else red.restrict(th1)
+        n_th, n_v = len(start), 2 * len(reference.domains)
         x0 = np.zeros(n_th + n_v + lay.size)
-        x0[:n_th] = th1
+        x0[:n_th] = start
         # the NLP works at unit strain rate: velocities scale with it
         x0[n_th : n_th + n_v] = ev.velocities.ravel() / scene.loading.strain_rate
         if ev.realizable:
@@ -259,13 +369,21 @@ class FamilySolver:
             ]
         else:
             notes.append("the start is not realizable; the NLP started from zero forces")
-        nlp = self._nlp(reference, mech, x0, scene_parameters(scene))
-        if warm is not None and warm.x is not None and len(warm.x) == nlp.n_vars:
+        nlp = self._nlp(reference, mech, x0, scene_parameters(scene), red)
+        if warm is not None and warm.x is not None and len(warm.x) == nlp.n_vars and warm.reduction == red:
             x0 = warm.x
-        raw = nlp.solve(scene, x0)
+        return self._finish(scene, nlp, nlp.solve(scene, x0), reference, mech, notes, red)
+
+    def _finish(self, scene: Scene, nlp: FamilyNLP, raw: dict, reference: Configuration, mech: Mechanism,
+                notes: list, red: Reduction | None) -> OptimizationResult:
+        """The result of one NLP solve: rebuild, isomorphism check, evaluator check, boundary hand-on."""
+        fam = self.family
+        box = scene.box
+        notes = list(notes)
         x = raw["x"]
-        theta = x[nlp.index["theta"]]
+        theta = nlp.theta_of(x)
         values = {name: x[sl] for name, sl in nlp.index.items()}
+        values["theta"] = theta
         values["v"] = values["v"] * scene.loading.strain_rate
         values["slip"] = raw["slip"] * scene.loading.strain_rate
         values["angles"] = raw["angles"]
@@ -305,8 +423,15 @@ class FamilySolver:
             dissipation=raw["e"], stress_ratio=1.0 + raw["e"], stress_ratio_walls=raw["sigma_yy"] / scene.sigma_xx,
             n_vars=nlp.n_vars, n_cons=nlp.n_cons, values=values, check=check, configuration=cfg,
             topology_preserved=preserved, degenerate=bool(at_bound) or not preserved, notes=tuple(notes), x=x,
-            boundary=boundary,
+            boundary=boundary, symmetry=red.transforms if red is not None else (), reduction=red,
+            reference=reference, mechanism=mech,
         )
+
+
+def _mode(symmetry) -> str:
+    if symmetry not in SYMMETRY_MODES:
+        raise InputError(f"symmetry must be one of {list(SYMMETRY_MODES)}, got {symmetry!r}")
+    return symmetry
 
 
 def optimize(family: Family, scene: Scene, **kw) -> OptimizationResult:

@@ -1,6 +1,7 @@
 """The NLP of one family: CasADi symbols, constraints and one compiled IPOPT solver.
 
-Decision variables ``x = [theta, v, f]``: the family parameters, the domain
+Decision variables ``x = [theta, v, f]``: the family parameters (only the free ones when the NLP
+is reduced to the fixed points of a symmetry, ``reduction``), the domain
 velocities and the unknown forces of :func:`sbopt.statics.statics_system` (band
 normal forces, compressing-wall normal forces, static friction where a contact
 sticks). Parameters ``p = [mu, mu_w, sigma_xx, Lx, Ly]`` (the strain rate is 1: ``e``
@@ -28,12 +29,13 @@ import numpy as np
 
 from sbopt.configuration import Configuration
 from sbopt.families.base import Family
+from sbopt.families.symmetry import Reduction
 from sbopt.geometry import geometry
 from sbopt.kinematics import kinematic_system, slip_system, wall_slip_system
 from sbopt.scene import COMPRESSING_WALLS, Scene
 from sbopt.statics import statics_system
 
-__all__ = ["Mechanism", "FamilyNLP", "IPOPT_OPTIONS", "scene_parameters", "independent_rows"]
+__all__ = ["Mechanism", "FamilyNLP", "IPOPT_OPTIONS", "scene_parameters", "independent_rows", "reduced_parameters"]
 
 IPOPT_OPTIONS = {
     "ipopt.print_level": 0,
@@ -84,6 +86,21 @@ def independent_rows(G, x, p, lbg, ubg, x_ref, p_ref, tol: float = 1e-9) -> np.n
     return np.sort(np.concatenate([keep_eq, np.flatnonzero(lbg != ubg)])).astype(int)
 
 
+def reduced_parameters(th, n: int, reduction: Reduction | None) -> list:
+    """The family's ``n`` parameters as expressions of the decision symbols ``th``: ``th`` itself,
+    or ``matrix @ th + offset`` on the fixed points of a symmetry (:mod:`sbopt.families.symmetry`)."""
+    if reduction is None:
+        return [th[i] for i in range(n)]
+    T = np.asarray(reduction.matrix, float).reshape(n, reduction.n_free)
+    out = []
+    for i in range(n):
+        expr = ca.SX(float(reduction.offset[i]))
+        for j in np.flatnonzero(T[i]):
+            expr = expr + float(T[i, j]) * th[int(j)]
+        out.append(expr)
+    return out
+
+
 def scene_parameters(scene: Scene) -> np.ndarray:
     return np.array([scene.mu, scene.wall_friction, scene.sigma_xx, scene.box.width, scene.box.height])
 
@@ -99,15 +116,17 @@ class FamilyNLP:
 
     def __init__(self, family: Family, reference: Configuration, mechanism: Mechanism,
                  x_ref: np.ndarray, p_ref: np.ndarray, angle_margin: float = 1e-6, options: dict | None = None,
-                 objective: str = "stress"):
+                 objective: str = "stress", reduction: Reduction | None = None):
         self.family, self.reference, self.mechanism = family, reference, mechanism
+        self.reduction = reduction
         topo = reference.topology
         p = ca.SX.sym("p", 5)
         mu, mu_w, sxx, Lx, Ly = (p[i] for i in range(5))
-        th = ca.SX.sym("theta", family.n_params)
+        n_th = family.n_params if reduction is None else reduction.n_free
+        th = ca.SX.sym("theta", n_th)
         nv = 2 * topo.n_domains
         v = ca.SX.sym("v", nv)
-        theta = [th[i] for i in range(family.n_params)]
+        theta = reduced_parameters(th, family.n_params, reduction)
         geo = geometry(reference, family.build(theta, Lx, Ly), Lx, Ly)
         fr = mechanism.frictional
         stat, layout = statics_system(topo, geo.normals, geo.tangents, geo.contact_lengths,
@@ -144,6 +163,8 @@ class FamilyNLP:
             add(-f[jt] - bound, -ca.inf, 0.0)
         for expr, lo, hi in family.constraints(theta):
             add(expr, lo, hi)
+        for i in (reduction.dependent if reduction is not None else ()):
+            add(theta[i], family.lower[i], family.upper[i])
 
         edot = 0.0
         for k, s in enumerate(mechanism.segment_signs):
@@ -171,10 +192,10 @@ class FamilyNLP:
         lbg, ubg = lbg[keep], ubg[keep]
         self.n_vars, self.n_cons = int(x.shape[0]), int(G.shape[0])
         K, Cc = layout.n_segments, len(layout.comp)
-        n0 = family.n_params + nv
+        n0 = n_th + nv
         self.index = {
-            "theta": slice(0, family.n_params),
-            "v": slice(family.n_params, n0),
+            "theta": slice(0, n_th),
+            "v": slice(n_th, n0),
             "N": slice(n0, n0 + K),
             "Nc": slice(n0 + K, n0 + K + Cc),
             "T": slice(n0 + K + Cc, n0 + layout.size),
@@ -182,8 +203,9 @@ class FamilyNLP:
         self.lbg, self.ubg = lbg, ubg
         lbx = np.full(self.n_vars, -np.inf)
         ubx = np.full(self.n_vars, np.inf)
-        lbx[self.index["theta"]] = family.lower
-        ubx[self.index["theta"]] = family.upper
+        free = list(reduction.free) if reduction is not None else list(range(family.n_params))
+        lbx[self.index["theta"]] = np.asarray(family.lower, float)[free]
+        ubx[self.index["theta"]] = np.asarray(family.upper, float)[free]
         lbx[n0 : n0 + K + Cc] = 0.0
         self.lbx, self.ubx = lbx, ubx
         opts = dict(IPOPT_OPTIONS)
@@ -193,6 +215,17 @@ class FamilyNLP:
         self.solver = ca.nlpsol("sbopt_" + family.kind, "ipopt", self._problem, {**LBFGS, **opts})
         self._exact = None
         self._aux = ca.Function("aux", [x, p], [e, sigma_yy, dv, w, ca.vertcat(*[ca.atan2(ca.fabs(t[1]), ca.fabs(t[0])) for t in geo.tangents])])
+
+    def theta_of(self, x: np.ndarray) -> np.ndarray:
+        """The family's full parameter vector at the NLP point ``x`` (expanded from the free
+        parameters when the NLP is reduced to a symmetry)."""
+        th = np.asarray(x, float)[self.index["theta"]]
+        return th if self.reduction is None else self.reduction.expand(th)
+
+    def start(self, theta: np.ndarray) -> np.ndarray:
+        """The decision variables that stand for ``theta`` (its free parameters when reduced)."""
+        theta = np.asarray(theta, float)
+        return theta if self.reduction is None else self.reduction.restrict(theta)
 
     def solve(self, scene: Scene, x0: np.ndarray, rounds: int = 3, polish: bool = True) -> dict:
         """Solve from ``x0``; up to ``rounds`` passes (quasi-Newton, exact Hessian, ...) until IPOPT
