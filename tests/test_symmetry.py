@@ -172,3 +172,25 @@ def test_a_sweep_resumes_the_neighbours_nlp_and_matches_cold_solves():
         if prev is not None:
             assert any("resumed" in n for n in res.notes)
         prev = res
+
+
+def test_breaking_check_returns_a_lower_asymmetric_optimum():
+    """The check's machinery on a fixed-point set that is not optimal: the Lambda path restricted to
+    t = 0.3 (a stand-in for a symmetric saddle). Independent source: a brute-force scan of the
+    evaluator over t, whose minimum is at t = 1/2. The push plus the full NLP must find it and say so."""
+    from sbopt.evaluate import evaluate
+    from sbopt.families.symmetry import Reduction
+
+    sc = Scene.from_aspect(0.7, mu=0.3)
+    fam = path_family(("top",), "BL", "BR")
+    ts = np.linspace(0.05, 0.95, 91)
+    es = [evaluate(sc, fam.configuration([t], sc.box)).dissipation for t in ts]
+    t_best = ts[int(np.argmin(es))]
+    solver = FamilySolver(fam)
+    pinned = Reduction(("mirror_x",), (), ((),), (0.3,))
+    res = solver._solve_from(sc, np.array([0.3]), None, pinned)
+    assert res.success and res.theta == pytest.approx([0.3])
+    out = solver._breaking_check(sc, res, pinned, np.random.default_rng(0))
+    assert out.symmetry_check == "broken" and any("symmetry broken" in n for n in out.notes)
+    assert out.theta[0] == pytest.approx(t_best, abs=0.01)
+    assert out.dissipation == pytest.approx(min(es), abs=1e-4) and out.dissipation < res.dissipation

@@ -309,8 +309,12 @@ class FamilySolver:
         reference, mech = res.reference, res.mechanism
         n_sym = red.n_free
         x0 = np.concatenate([theta_p, res.x[n_sym:]])
+        # the independent equalities are chosen at a feasible point (the symmetric optimum): chosen at
+        # the pushed, infeasible start they can include rows that are dependent on the feasible set,
+        # and IPOPT then stops at spurious points (measured: the Lambda path stuck at the push)
+        x_ref = np.concatenate([res.theta, res.x[n_sym:]])
         try:
-            nlp = self._nlp(reference, mech, x0, scene_parameters(scene), None)
+            nlp = self._nlp(reference, mech, x_ref, scene_parameters(scene), None)
             cand = self._finish(scene, nlp, nlp.solve(scene, x0), reference, mech, [], None)
         except (ConfigurationError, RuntimeError) as exc:
             return replace(res, notes=res.notes + (f"symmetry-breaking check not possible ({exc})",),
