@@ -255,9 +255,13 @@ class FamilySolver:
         best: OptimizationResult | None = None
         failures = []
         for k, th0 in enumerate(starts):
-            red = self.reduction_at(th0) if mode != "off" else None
+            resuming = k == 0 and theta0 is None and warm is not None and warm.x is not None
+            if mode == "off":
+                red = None
+            else:  # a sweep keeps the neighbour's choice (full space or its fixed points)
+                red = warm.reduction if resuming else self.reduction_at(th0)
             try:
-                res = self._resume(scene, warm, red) if k == 0 and theta0 is None else None
+                res = self._resume(scene, warm, red) if resuming else None
                 if res is None:
                     res = self._solve_from(scene, th0, warm if k == 0 else None, red)
                 if red is not None and not res.success and mode == "auto":
