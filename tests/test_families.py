@@ -97,3 +97,22 @@ def test_optimize_cli_finds_midpoint():
         assert s["angle_deg"] == pytest.approx(math.degrees(theory.alpha_mc(mu)), abs=1e-6)
     assert out["stress_ratio"] == pytest.approx(theory.stress_ratio_min(mu), rel=1e-9)
     assert out["solver"]["nlp"]["variables"] > 0 and out["solver"]["success"]
+
+
+def test_optimize_cli_symmetric_start_and_bad_symmetry_mode(tmp_path):
+    # the Lambda of models/configurations/lambda-free.json started at the midpoint: the detected
+    # mirror symmetry fixes the vertex; the stress ratio must still be the paper's s_min(mu)
+    data = json.loads((ROOT / "models/configurations/lambda-free.json").read_text())
+    data["bands"][0][1]["at"] = 0.5
+    f = tmp_path / "sym.json"
+    f.write_text(json.dumps(data))
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
+    r = subprocess.run([sys.executable, "-m", "sbopt.cli", "optimize", str(f)], capture_output=True, text=True,
+                       cwd=ROOT, env=env)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["solver"]["symmetry"] == {"transforms": ["mirror_x"], "check": "stable"}
+    assert out["stress_ratio"] == pytest.approx(theory.stress_ratio_min(data["scene"]["mu"]), rel=1e-9)
+    r = subprocess.run([sys.executable, "-m", "sbopt.cli", "optimize", str(f), "--symmetry", "yes"],
+                       capture_output=True, text=True, cwd=ROOT, env=env)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--symmetry" in r.stderr

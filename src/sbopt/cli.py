@@ -92,7 +92,7 @@ def cmd_optimize(args) -> dict:
 
     scene, bands = load_layout(args.file)
     fam = free_vertex_family(bands, scene.box)
-    res = FamilySolver(fam).solve(scene, multistart=args.multistart, seed=args.seed)
+    res = FamilySolver(fam, symmetry=args.symmetry).solve(scene, multistart=args.multistart, seed=args.seed)
     out = {"scene": scene.to_dict()}
     if res.check is not None and res.configuration is not None:
         out.update(res.check.to_dict(res.configuration))
@@ -156,7 +156,10 @@ def build_parser() -> argparse.ArgumentParser:
     o = sub.add_parser("optimize", help="minimise the dissipation over the free vertices of a layout (CasADi/IPOPT)")
     o.add_argument("file", help="like 'evaluate'; a vertex may be {\"wall\": ..., \"at\": c, \"free\": true}")
     o.add_argument("--multistart", type=int, default=0, help="extra random starts (default 0)")
-    o.add_argument("--seed", type=int, default=0, help="seed of the random starts")
+    o.add_argument("--seed", type=int, default=0, help="seed of the random starts (and of the symmetry check)")
+    o.add_argument("--symmetry", choices=["auto", "require", "off"], default="auto",
+                   help="a symmetric start is solved on the fixed points of its symmetries, then checked from a "
+                        "perturbed start (auto, default); without the check (require); never reduced (off)")
     o.set_defaults(func=cmd_optimize)
 
     r = sub.add_parser("rank", help="rank the optimal configurations of every family for one scene")
