@@ -163,3 +163,40 @@ def test_results_have_no_nan_and_nonnegative_forces():
     if ev.realizable:
         assert np.all(np.isfinite(ev.segment_force)) and ev.segment_force.min() >= 0
         assert ev.contact_normal_force.min() >= 0
+
+
+def _zigzag_pair(Lx, Ly, t1, t2):
+    """A corner-to-corner zigzag BL -> top at t1 -> bottom at t2 -> TR and its mirror image about x = Lx/2."""
+    band = [(0.0, 0.0), (t1 * Lx, Ly), (t2 * Lx, 0.0), (Lx, Ly)]
+    return [band, [(Lx - x, y) for x, y in band]]
+
+
+def test_scaling_invariance_with_wall_friction():
+    """Dimensional analysis: e does not change when the box, sigma_xx and the strain rate are scaled,
+    with frictional walls too. This layout has lateral contacts that stick (static friction bounded by
+    mu_w sigma_xx times the contact length), so the bound must scale with the forces."""
+    base_sc = Scene.from_aspect(1.0, mu=0.5, wall_friction=0.3)
+    base = run(base_sc, _zigzag_pair(1.0, 1.0, 0.18125974, 0.74269631))
+    sc = Scene.from_aspect(1.0, mu=0.5, wall_friction=0.3, sigma_xx=7.0, strain_rate=0.01, width=13.0)
+    big = run(sc, _zigzag_pair(13.0, 13.0, 0.18125974, 0.74269631))
+    assert base.realizable and big.realizable
+    assert big.dissipation == pytest.approx(base.dissipation, rel=1e-9)
+    assert big.sigma_yy == pytest.approx(7.0 * base.sigma_yy, rel=1e-9)
+
+
+@pytest.mark.parametrize("aspect, width", [(1.0, 1.0), (0.6, 3.0), (2.0, 0.3)])
+def test_static_friction_stays_in_its_cone_on_every_contact(aspect, width):
+    """Conventions (Coulomb): a wall contact's friction is at most mu_w times its normal force (equal when it
+    slides). Regression: the LP once bounded a sticking lateral contact's friction by mu_w F in units of
+    sigma_xx times the box diagonal, i.e. too loosely (or too tightly) by that factor."""
+    sc = Scene.from_aspect(aspect, mu=0.5, wall_friction=0.3, width=width)
+    Lx, Ly = sc.box.width, sc.box.height
+    checked = 0
+    for t1, t2 in ((0.18125974, 0.74269631), (0.25, 0.6), (0.3, 0.8)):
+        ev = run(sc, _zigzag_pair(Lx, Ly, t1, t2))
+        if not ev.realizable:
+            continue
+        checked += 1
+        T, N = np.abs(ev.contact_friction), ev.contact_normal_force
+        assert np.all(T <= 0.3 * N + 1e-9 * sc.sigma_xx * sc.box.size)
+    assert checked > 0

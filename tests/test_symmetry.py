@@ -194,3 +194,22 @@ def test_breaking_check_returns_a_lower_asymmetric_optimum():
     assert out.symmetry_check == "broken" and any("symmetry broken" in n for n in out.notes)
     assert out.theta[0] == pytest.approx(t_best, abs=0.01)
     assert out.dissipation == pytest.approx(min(es), abs=1e-4) and out.dissipation < res.dissipation
+
+
+def test_a_symmetric_family_with_an_asymmetric_optimum():
+    """Found by scanning the generated families: the zigzag BL-T-B-TR with its mirror image, frictional
+    walls (mu = 0.5, mu_w = 0.3), square box. Its symmetric layouts (mirror_x and half turn) are worse
+    than an asymmetric one. Second methods: the full-space NLP from random starts (seeded) and the
+    evaluator at the optimum."""
+    sc = Scene.from_aspect(1.0, mu=0.5, wall_friction=0.3)
+    fam = mirrored(path_family(("top", "bottom"), "BL", "TR"))
+    sym = FamilySolver(fam, symmetry="require").solve(sc)
+    auto = FamilySolver(fam).solve(sc, seed=0)
+    full = FamilySolver(fam, symmetry="off").solve(sc, theta0=[0.25, 0.7], multistart=3, seed=1)
+    assert sym.success and auto.success and full.success
+    assert auto.symmetry_check == "broken" and auto.symmetry == ()
+    assert auto.dissipation < sym.dissipation - 1e-3
+    assert auto.dissipation == pytest.approx(full.dissipation, abs=1e-8)
+    assert auto.check.realizable and auto.check.dissipation == pytest.approx(auto.dissipation, abs=1e-9)
+    # the optimum is not a fixed point of the half turn (t1 = 1 - t2) nor equal to it
+    assert abs(auto.theta[0] - (1.0 - auto.theta[1])) > 1e-2

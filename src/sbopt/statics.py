@@ -168,12 +168,14 @@ class StaticSolution:
     determinate: bool
 
 
-def _cone_constraints(f, layout: ForceLayout):
+def _cone_constraints(f, layout: ForceLayout, force_scale: float = 1.0):
+    """Signs and friction cones for unknowns ``f`` in units of ``force_scale`` (a cone's constant
+    part, the friction a lateral wall's given normal force allows, is a force and is scaled too)."""
     cons = []
     if layout.nonnegative:
         cons.append(f[list(layout.nonnegative)] >= 0)
     for jt, jn, coef, const in layout.cones:
-        bound = float(const) + (float(coef) * f[jn] if jn >= 0 else 0.0)
+        bound = float(const) / force_scale + (float(coef) * f[jn] if jn >= 0 else 0.0)
         cons += [f[jt] <= bound, -f[jt] <= bound]
     return cons
 
@@ -206,7 +208,7 @@ def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: 
     n = layout.size
     determinate = bool(np.linalg.matrix_rank(A) == n) if n else True
     f = cp.Variable(n)
-    cons = _cone_constraints(f, layout)
+    cons = _cone_constraints(f, layout, force_scale)
     comp = [layout.n_segments + i for i in range(len(layout.comp))]
     obj = cp.sum(f[comp]) if comp else cp.Constant(0.0)
     prob = cp.Problem(cp.Minimize(obj), cons + [A @ f == b])
@@ -221,7 +223,7 @@ def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: 
             return StaticSolution(True, x * force_scale, float(prob.value) * force_scale, 0.0, prob.status, determinate)
     # least violation
     g = cp.Variable(n)
-    prob2 = cp.Problem(cp.Minimize(cp.norm1(A @ g - b)), _cone_constraints(g, layout))
+    prob2 = cp.Problem(cp.Minimize(cp.norm1(A @ g - b)), _cone_constraints(g, layout, force_scale))
     _solve(prob2)
     viol = float(prob2.value) if prob2.value is not None else float("inf")
     return StaticSolution(False, None, None, viol, prob.status, determinate)

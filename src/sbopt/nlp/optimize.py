@@ -339,7 +339,6 @@ class FamilySolver:
         fam = self.family
         box = scene.box
         reference = fam.configuration(th0, box)
-        notes = []
         if fam.n_params and (red is None or red.n_free):
             th1, ok = self._project(reference, scene, th0, red)
             if not ok:
@@ -353,6 +352,16 @@ class FamilySolver:
         ev = evaluate(scene, reference)
         if not ev.admissible:
             raise RuntimeError(f"{fam.name}: not kinematically admissible")
+        mech, x0, notes = self._start(scene, reference, ev, th1, red)
+        nlp = self._nlp(reference, mech, x0, scene_parameters(scene), red)
+        if warm is not None and warm.x is not None and len(warm.x) == nlp.n_vars and warm.reduction == red:
+            x0 = warm.x
+        return self._finish(scene, nlp, nlp.solve(scene, x0), reference, mech, notes, red)
+
+    def _start(self, scene: Scene, reference: Configuration, ev: Evaluation, theta: np.ndarray,
+               red: Reduction | None) -> tuple[Mechanism, np.ndarray, list]:
+        """The mechanism the evaluation chose (its slip signs) and the NLP start vector from it."""
+        box = scene.box
         vtol = 1e-9 * scene.loading.strain_rate * box.size
         mech = Mechanism(_signs(ev.segment_slip, vtol),
                          _signs(ev.contact_slip, vtol) if scene.walls.frictional else (0,) * len(reference.contacts),
@@ -362,12 +371,13 @@ class FamilySolver:
         _, lay = statics_system(reference.topology, reference.normals, reference.tangents,
                                 reference.contact_lengths, mech.segment_signs, mech.contact_signs,
                                 scene.mu, scene.wall_friction, scene.sigma_xx, mech.frictional)
-        start = th1 if red is None else red.restrict(th1)
+        start = theta if red is None else red.restrict(theta)
         n_th, n_v = len(start), 2 * len(reference.domains)
         x0 = np.zeros(n_th + n_v + lay.size)
         x0[:n_th] = start
         # the NLP works at unit strain rate: velocities scale with it
         x0[n_th : n_th + n_v] = ev.velocities.ravel() / scene.loading.strain_rate
+        notes = []
         if ev.realizable:
             K = lay.n_segments
             x0[n_th + n_v : n_th + n_v + K] = ev.segment_force
@@ -377,10 +387,7 @@ class FamilySolver:
             ]
         else:
             notes.append("the start is not realizable; the NLP started from zero forces")
-        nlp = self._nlp(reference, mech, x0, scene_parameters(scene), red)
-        if warm is not None and warm.x is not None and len(warm.x) == nlp.n_vars and warm.reduction == red:
-            x0 = warm.x
-        return self._finish(scene, nlp, nlp.solve(scene, x0), reference, mech, notes, red)
+        return mech, x0, notes
 
     def _finish(self, scene: Scene, nlp: FamilyNLP, raw: dict, reference: Configuration, mech: Mechanism,
                 notes: list, red: Reduction | None) -> OptimizationResult:
