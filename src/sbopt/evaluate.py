@@ -32,7 +32,8 @@ from sbopt.configuration import Configuration
 from sbopt.kinematics import kinematic_system, slip_system, solve_kinematics, wall_slip_system
 from sbopt.mechanisms import sign_patterns
 from sbopt.scene import COMPRESSING_WALLS, Scene
-from sbopt.statics import StaticSolution, realize, statics_system
+from sbopt.statics import is_determinate, realize, statics_system
+from sbopt.statics import least_violation as least_violation_lp
 
 __all__ = ["Evaluation", "evaluate", "slip_signs"]
 
@@ -158,30 +159,35 @@ def evaluate(scene: Scene, config: Configuration, tol: float = 1e-9, max_mechani
     frictional = scene.walls.frictional
     patterns = sign_patterns(kin.v0, kin.null, D, W if frictional else np.zeros((0, D.shape[1])),
                              vscale * tol * 10, max_mechanisms)
-    best: tuple[StaticSolution, np.ndarray] | None = None
-    least_violation = np.inf
+    best: tuple | None = None
+    unrealized = []
     for v in patterns:
         seg_s = slip_signs(D @ v, vscale * tol * 10)
         con_s = slip_signs(W @ v, vscale * tol * 10)
         system, layout = statics_system(topo, config.normals, config.tangents, config.contact_lengths,
                                         seg_s, con_s, scene.mu, scene.wall_friction, scene.sigma_xx, frictional)
-        sol = realize(system, layout, fscale, tol * 10)
+        # the rank of the balance and the least violation matter only for the mechanism reported
+        sol = realize(system, layout, fscale, tol * 10, determinacy=False, violation=False)
         if sol.realizable:
             if best is None or sol.objective < best[0].objective - 1e-12 * fscale:
-                best = (sol, v, layout, con_s)
+                best = (sol, v, layout, con_s, system)
         else:
-            least_violation = min(least_violation, sol.violation)
+            unrealized.append((system, layout))
     notes = []
     if kin.dof:
         notes.append(f"domain velocities not unique ({kin.dof} free mode(s)); examined {len(patterns)} "
                      "slip-sign pattern(s) and kept the realizable mechanism of least dissipation")
     if best is None:
         v = patterns[0]
+        least_violation = min(
+            least_violation_lp(system.matrix(), np.asarray(system.rhs, float) / fscale, layout)
+            for system, layout in unrealized)
         return Evaluation(True, False, kin.residual, kin.dof, velocities=v.reshape(-1, 2),
                           segment_slip=D @ v, contact_slip=W @ v, mechanisms_examined=len(patterns),
                           notes=tuple(notes + ["no balanced forces with N >= 0 inside the friction cones"]),
                           **{**blank, "violation": float(least_violation)})
-    sol, v, layout, con_s = best
+    sol, v, layout, con_s, system = best
+    determinate = is_determinate(system, layout)
     f = sol.forces
     slip = D @ v
     wslip = W @ v
@@ -203,12 +209,12 @@ def evaluate(scene: Scene, config: Configuration, tol: float = 1e-9, max_mechani
     e = edot / scene.power_scale
     F = sum(Ncon[c] for c, (_, w) in enumerate(topo.contacts) if w in COMPRESSING_WALLS)
     sigma_yy = F / (2 * scene.box.width)
-    if not sol.determinate:
+    if not determinate:
         notes.append("forces not unique (statically indeterminate); reported the balanced forces of least dissipation")
     return Evaluation(
         admissible=True, realizable=True, kinematic_residual=kin.residual, kinematic_dof=kin.dof,
         violation=0.0, dissipation=e, dissipation_rate=edot, stress_ratio=sigma_yy / scene.sigma_xx,
         stress_ratio_energy=1.0 + e, sigma_yy=sigma_yy, velocities=v.reshape(-1, 2), segment_slip=slip,
         segment_force=Nseg, contact_slip=wslip, contact_normal_force=Ncon, contact_friction=fric,
-        mechanisms_examined=len(patterns), statically_determinate=sol.determinate, notes=tuple(notes),
+        mechanisms_examined=len(patterns), statically_determinate=determinate, notes=tuple(notes),
     )

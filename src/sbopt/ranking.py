@@ -45,7 +45,11 @@ _SOLVERS: dict[str, FamilySolver] = {}  # process-local cache: one compiled solv
 
 def _solver(family: Family) -> FamilySolver:
     if family.name not in _SOLVERS:
-        _SOLVERS[family.name] = FamilySolver(family)
+        solver = FamilySolver(family)
+        # the ranking drops unsuccessful NLP results unread (``_solve_all``): no evaluator run at
+        # their theta* (successful results are still checked there)
+        solver.skip_failed_checks = True
+        _SOLVERS[family.name] = solver
     return _SOLVERS[family.name]
 
 

@@ -31,7 +31,8 @@ from sbopt.configuration import Topology
 from sbopt.linear import LinearSystem
 from sbopt.scene import COMPRESSING_WALLS
 
-__all__ = ["ForceLayout", "statics_system", "StaticSolution", "realize", "LP_SOLVER"]
+__all__ = ["ForceLayout", "statics_system", "StaticSolution", "realize", "is_determinate", "least_violation",
+           "LP_SOLVER"]
 
 def _silence_highs_banner() -> None:
     """HiGHS prints a copyright banner on stdout when its first instance is made; make it
@@ -165,7 +166,7 @@ class StaticSolution:
     objective: float | None
     violation: float
     status: str
-    determinate: bool
+    determinate: bool | None
 
 
 def _cone_constraints(f, layout: ForceLayout):
@@ -193,35 +194,127 @@ def _solve(prob) -> None:
     raise RuntimeError("statics LP: no solver gave an answer (" + "; ".join(errors) + ")")
 
 
-def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: float = 1e-8) -> StaticSolution:
+def _highs_data(A: np.ndarray, b: np.ndarray, layout: ForceLayout):
+    """The realizability LP exactly as cvxpy hands it to HiGHS (``cvxpy.reductions.solvers.
+    conic_solvers.highs_conif``): cost ``c``; rows ``A f = b`` first, then ``-f_i <= 0`` for the
+    nonnegative forces, then ``f_T - coef f_N <= const`` and ``-f_T - coef f_N <= const`` per cone, in
+    the order of :func:`_cone_constraints`; all columns free. A test compares it with cvxpy's
+    ``get_problem_data`` entry by entry, so HiGHS sees the same model either way."""
+    import scipy.sparse as sp
+
+    n = layout.size
+    rows, cols, vals, ub = [], [], [], []
+    r = 0
+    for i in layout.nonnegative:
+        rows.append(r), cols.append(i), vals.append(-1.0), ub.append(0.0)
+        r += 1
+    for jt, jn, coef, const in layout.cones:
+        for sg in (1.0, -1.0):
+            rows.append(r), cols.append(jt), vals.append(sg)
+            if jn >= 0:
+                rows.append(r), cols.append(jn), vals.append(-float(coef))
+            ub.append(float(const))
+            r += 1
+    G = sp.csc_matrix((vals, (rows, cols)), shape=(r, n))
+    M = sp.vstack([sp.csc_matrix(A), G]).tocsc()
+    M.eliminate_zeros()
+    M.sort_indices()
+    c = np.zeros(n)
+    c[layout.n_segments : layout.n_segments + len(layout.comp)] = 1.0
+    return c, M, np.concatenate([b, np.asarray(ub, float)]), len(b)
+
+
+def _highs_direct(A: np.ndarray, b: np.ndarray, layout: ForceLayout):
+    """Solve the realizability LP with highspy on :func:`_highs_data`, as cvxpy would (same model,
+    default options, console log off) but without cvxpy's canonicalisation. Returns ``(status, x,
+    objective)`` with status ``"optimal"`` or ``"infeasible"``, or None for any other outcome
+    (the caller then takes the cvxpy route, with its Clarabel fallback)."""
+    import highspy as hp
+
+    c, M, u, n_eq = _highs_data(A, b, layout)
+    inf = hp.kHighsInf
+    model = hp.HighsModel()
+    lp = model.lp_
+    lp.num_col_, lp.num_row_ = M.shape[1], M.shape[0]
+    lp.offset_ = 0
+    lp.col_cost_ = c
+    lp.row_lower_ = np.concatenate([u[:n_eq], -inf * np.ones(M.shape[0] - n_eq)])
+    lp.row_upper_ = u
+    lp.a_matrix_.format_ = hp.MatrixFormat.kColwise
+    lp.a_matrix_.start_ = M.indptr
+    lp.a_matrix_.index_ = M.indices
+    lp.a_matrix_.value_ = M.data
+    lp.col_lower_ = np.full(M.shape[1], -inf)
+    lp.col_upper_ = np.full(M.shape[1], inf)
+    solver = hp.Highs()
+    solver.setOptionValue("log_to_console", False)
+    solver.passModel(model)
+    try:
+        solver.run()
+    except ValueError:  # pragma: no cover - cvxpy turns this into a SolverError
+        return None
+    status = solver.getModelStatus().name
+    if status == "kOptimal":
+        x = np.array(solver.getSolution().col_value)
+        # cvxpy's problem value is its objective evaluated at the solution: sum_c N_c
+        return "optimal", x, float(np.sum(x[layout.n_segments : layout.n_segments + len(layout.comp)]))
+    if status == "kInfeasible":
+        return "infeasible", None, None
+    return None
+
+
+def is_determinate(system: LinearSystem, layout: ForceLayout) -> bool:
+    """Forces unique: the balance matrix has full column rank (what :func:`realize` reports)."""
+    n = layout.size
+    return bool(np.linalg.matrix_rank(system.matrix()) == n) if n else True
+
+
+def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: float = 1e-8,
+            determinacy: bool = True, violation: bool = True) -> StaticSolution:
     """Solve the realizability LP: ``A f = b``, ``N >= 0``, friction cones; minimise ``sum N_c``.
 
     Returns the forces of least compressing-wall force when realizable; otherwise
     the least violation ``min ||A f - b||_1 / force_scale`` under the sign and cone
     conditions. ``force_scale`` (``sigma_xx`` times the box diagonal) makes the
     tolerances relative.
+
+    ``determinacy=False`` skips the rank of the balance matrix (``determinate`` is then None;
+    :func:`is_determinate` gives it); ``violation=False`` skips the least-violation LP of an
+    unrealizable mechanism (``violation`` is then NaN). The evaluator needs both only for the
+    mechanism it reports.
     """
     A = system.matrix()  # dimensionless coefficients; the unknowns are scaled: f = force_scale * x
     b = np.asarray(system.rhs, float) / force_scale
     n = layout.size
-    determinate = bool(np.linalg.matrix_rank(A) == n) if n else True
-    f = cp.Variable(n)
-    cons = _cone_constraints(f, layout)
-    comp = [layout.n_segments + i for i in range(len(layout.comp))]
-    obj = cp.sum(f[comp]) if comp else cp.Constant(0.0)
-    prob = cp.Problem(cp.Minimize(obj), cons + [A @ f == b])
-    _solve(prob)
-    if prob.status == cp.OPTIMAL and f.value is not None:
-        x = np.asarray(f.value, float)
+    determinate = (bool(np.linalg.matrix_rank(A) == n) if n else True) if determinacy else None
+    direct = _highs_direct(A, b, layout) if n else None
+    if direct is not None:
+        status, x, value = direct
+    else:
+        f = cp.Variable(n)
+        cons = _cone_constraints(f, layout)
+        comp = [layout.n_segments + i for i in range(len(layout.comp))]
+        obj = cp.sum(f[comp]) if comp else cp.Constant(0.0)
+        prob = cp.Problem(cp.Minimize(obj), cons + [A @ f == b])
+        _solve(prob)
+        status = prob.status
+        x = np.asarray(f.value, float) if prob.status == cp.OPTIMAL and f.value is not None else None
+        value = prob.value
+    if status == cp.OPTIMAL and x is not None:
         viol = float(np.max(np.abs(A @ x - b))) if len(b) else 0.0
         nn = list(layout.nonnegative)
         if viol <= tol and (not nn or x[nn].min() >= -tol):
             if nn:
                 x[nn] = np.maximum(x[nn], 0.0)
-            return StaticSolution(True, x * force_scale, float(prob.value) * force_scale, 0.0, prob.status, determinate)
-    # least violation
-    g = cp.Variable(n)
+            return StaticSolution(True, x * force_scale, float(value) * force_scale, 0.0, status, determinate)
+    if not violation:
+        return StaticSolution(False, None, None, float("nan"), status, determinate)
+    return StaticSolution(False, None, None, least_violation(A, b, layout), status, determinate)
+
+
+def least_violation(A: np.ndarray, b: np.ndarray, layout: ForceLayout) -> float:
+    """``min ||A g - b||_1`` under the sign and cone conditions (``A``, ``b`` scaled as in :func:`realize`)."""
+    g = cp.Variable(layout.size)
     prob2 = cp.Problem(cp.Minimize(cp.norm1(A @ g - b)), _cone_constraints(g, layout))
     _solve(prob2)
-    viol = float(prob2.value) if prob2.value is not None else float("inf")
-    return StaticSolution(False, None, None, viol, prob.status, determinate)
+    return float(prob2.value) if prob2.value is not None else float("inf")

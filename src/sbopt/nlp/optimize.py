@@ -222,6 +222,9 @@ class FamilySolver:
         return best
 
     def _solve_from(self, scene: Scene, th0: np.ndarray, warm: OptimizationResult | None) -> OptimizationResult:
+        # A solver whose ``skip_failed_checks`` is set (the ranking's: it drops unsuccessful results
+        # unread) does not run the evaluator at theta* when the NLP failed; successful results are
+        # always checked.
         fam = self.family
         box = scene.box
         reference = fam.configuration(th0, box)
@@ -272,11 +275,15 @@ class FamilySolver:
         lo, hi = np.array(fam.lower), np.array(fam.upper)
         at_bound = [fam.param_names[i] for i in range(fam.n_params)
                     if min(theta[i] - lo[i], hi[i] - theta[i]) <= 1e-7]
+        success = raw["success"] and raw["violation"] <= 1e-8
+        lean = not success and getattr(self, "skip_failed_checks", False)
+        if lean:
+            notes.append("the NLP failed: the evaluator was not run at theta*")
         check, cfg, preserved = None, None, False
         try:
             cfg = fam.configuration(theta, box)
             preserved = cfg.is_isomorphic(reference)
-            check = evaluate(scene, cfg)
+            check = None if lean else evaluate(scene, cfg)
         except ConfigurationError as exc:
             notes.append(f"the optimum does not rebuild: {exc}")
         if not preserved:
@@ -285,6 +292,7 @@ class FamilySolver:
         if at_bound:
             notes.append("degenerate boundary solution: " + ", ".join(at_bound) + " at its bound "
                          "(a vertex ran into a corner or a cell vanished)")
+        if at_bound and not lean:
             near = 2 * max(np.max(lo), 1.0 - np.min(hi), 1e-7) if fam.n_params else 0.0
             snapped = np.where(theta <= near, 0.0, np.where(theta >= 1.0 - near, 1.0, theta))
             try:
@@ -295,7 +303,6 @@ class FamilySolver:
                              f"{len(bcfg.segments)} segment(s), e = {bev.dissipation}")
             except ConfigurationError as exc:
                 notes.append(f"moved into the corner it is no valid layout ({exc})")
-        success = raw["success"] and raw["violation"] <= 1e-8
         if check is not None and check.realizable and success:
             if abs(check.dissipation - raw["e"]) > 1e-6 * max(1.0, abs(raw["e"])):
                 notes.append(f"the evaluator's e = {check.dissipation:.12g} differs from the NLP's")
