@@ -185,3 +185,43 @@ def test_rank_skips_only_the_checks_of_failed_nlps():
             n_failed += 1
             assert res.check is None and any("evaluator was not run" in n for n in res.notes)
     assert n_failed >= 1
+
+
+def test_slip_sign_lps_equal_linprog():
+    """The slip-sign enumeration's LPs (margin and central point) go to scipy's HiGHS without
+    ``linprog``'s per-call overhead. SECOND METHOD: ``scipy.optimize.linprog(method="highs")`` on each of
+    those LPs: the same solution and objective, bit for bit, and the same failures."""
+    from scipy.optimize import linprog
+
+    from sbopt import mechanisms
+
+    calls = []
+    orig = mechanisms._linprog
+
+    def spy(*args):
+        calls.append(args)
+        return orig(*args)
+
+    mechanisms._linprog = spy
+    try:
+        rng = np.random.default_rng(3)
+        for sc in SCENES[:2]:
+            for fam in (lattice(4, 2), lattice(6, 3), lattice(2, 2), x_pattern()):
+                for th in (fam.theta0, fam.random_theta(rng)):
+                    try:
+                        evaluate(sc, fam.configuration(th, sc.box))
+                    except ConfigurationError:
+                        continue
+    finally:
+        mechanisms._linprog = orig
+    assert len(calls) > 100
+    n_failed = 0
+    for c, A_ub, b_ub, A_eq, b_eq, bounds in calls:
+        mine = orig(c, A_ub, b_ub, A_eq, b_eq, bounds)
+        ref = linprog(c, A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=bounds, method="highs")
+        if ref.status != 0:
+            n_failed += 1
+            assert mine is None
+        else:
+            assert mine is not None and np.array_equal(mine[0], ref.x) and mine[1] == ref.fun
+    assert n_failed >= 1
