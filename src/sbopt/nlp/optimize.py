@@ -131,8 +131,9 @@ class _Projection:
         p_ref = np.concatenate([scene_parameters(scene), th_ref])
         keep = independent_rows(G, ca.vertcat(th, v), ca.vertcat(p, t0), lbg, ubg, x_ref, p_ref)
         prob = {"x": ca.vertcat(th, v), "p": ca.vertcat(p, t0), "f": obj, "g": G[keep.tolist()]}
-        self.solvers = [ca.nlpsol("proj", "ipopt", prob, IPOPT_OPTIONS),
-                        ca.nlpsol("proj_lbfgs", "ipopt", prob, {**IPOPT_OPTIONS, **LBFGS})]
+        # the quasi-Newton fallback is compiled only when the exact-Hessian pass fails
+        self._prob = prob
+        self.solvers = [ca.nlpsol("proj", "ipopt", prob, IPOPT_OPTIONS)]
         self._g_all = ca.Function("g_all", [ca.vertcat(th, v), ca.vertcat(p, t0)], [G])
         self._lb_all, self._ub_all = lbg, ubg
         self.lbx = np.concatenate([family.lower, np.full(self.nv, -np.inf)])
@@ -142,7 +143,10 @@ class _Projection:
     def __call__(self, scene: Scene, theta0: np.ndarray) -> tuple[np.ndarray, bool]:
         x0 = np.concatenate([theta0, np.zeros(self.nv)])
         pp = np.concatenate([scene_parameters(scene), theta0])
-        for solver in self.solvers:
+        for k in range(2):
+            if k == len(self.solvers):
+                self.solvers.append(ca.nlpsol("proj_lbfgs", "ipopt", self._prob, {**IPOPT_OPTIONS, **LBFGS}))
+            solver = self.solvers[k]
             sol = solver(x0=x0, p=pp, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
             x = np.asarray(sol["x"]).ravel()
             g = np.asarray(self._g_all(x, pp)).ravel()
