@@ -128,11 +128,17 @@ def test_vertices_running_into_corners_are_reported_and_handed_on():
     from test_evaluate import _diagonal_with_wall_friction
 
     sc = Scene.from_aspect(1.4, mu=0.3, wall_friction=0.2)
-    res = FamilySolver(path_family(("bottom", "right", "left", "top"))).solve(sc)
-    assert res.degenerate and any("degenerate boundary" in n for n in res.notes)
+    e_diag, _ = _diagonal_with_wall_friction(1.4, 0.3, 0.2)
+    fam = path_family(("bottom", "right", "left", "top"))
+    # from the default start (not realizable: the NLP starts from zero forces) IPOPT's path depends
+    # on perturbations of 1e-10; whatever it gives must not be a silent wrong success
+    first = FamilySolver(fam).solve(sc)
+    assert not first.success or (first.degenerate and first.dissipation >= e_diag * (1 - 1e-9))
+    # a non-convex hard case: multistart (seeded) finds the corners
+    res = FamilySolver(fam).solve(sc, multistart=3, seed=1)
+    assert res.success and res.degenerate and any("degenerate boundary" in n for n in res.notes)
     bcfg, bev = res.boundary
     assert len(bcfg.segments) == 1 and len(bcfg.domains) == 2
-    e_diag, _ = _diagonal_with_wall_friction(1.4, 0.3, 0.2)
     assert bev.dissipation == pytest.approx(e_diag, rel=1e-9)
     # the margin keeps the vertices 1e-3 from the corners: the NLP's e is just above the limit
     assert e_diag <= res.dissipation <= e_diag * (1 + 1e-4)

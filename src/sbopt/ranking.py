@@ -45,7 +45,9 @@ _SOLVERS: dict[str, FamilySolver] = {}  # process-local cache: one compiled solv
 
 def _solver(family: Family) -> FamilySolver:
     if family.name not in _SOLVERS:
-        _SOLVERS[family.name] = FamilySolver(family)
+        # the ranking drops unsuccessful NLP results unread (``_solve_all``): no evaluator run at
+        # their theta* (successful results are still checked there)
+        _SOLVERS[family.name] = FamilySolver(family, check_failed=False)
     return _SOLVERS[family.name]
 
 

@@ -2,8 +2,8 @@
 
 For each start ``theta0``:
 
-1. *Projection* (a small NLP): the admissible ``theta`` nearest ``theta0``
-   (kinematics only), so that a mechanism exists to read the slip signs from.
+1. *Projection* (a small NLP, only when ``theta0`` is not kinematically admissible): the
+   admissible ``theta`` nearest ``theta0``, so that a mechanism exists to read the slip signs from.
 2. *Mechanism*: the evaluator at that ``theta`` gives the realizable mechanism of
    least dissipation; its slip signs fix the friction directions.
 3. *NLP*: :class:`FamilyNLP` (compiled once per family, topology and mechanism,
@@ -50,6 +50,9 @@ from sbopt.scene import COMPRESSING_WALLS, Scene
 __all__ = ["OptimizationResult", "FamilySolver", "optimize", "SYMMETRY_MODES"]
 
 SYMMETRY_MODES = ("auto", "require", "off")
+
+#: IPOPT iterations (one pass) for a start whose mechanism is not realizable (see ``_solve_from``).
+UNREALIZABLE_START_ITER = 200
 
 
 @dataclass(frozen=True)
@@ -149,8 +152,9 @@ class _Projection:
         p_ref = np.concatenate([scene_parameters(scene), th_ref])
         keep = independent_rows(G, ca.vertcat(th, v), ca.vertcat(p, t0), lbg, ubg, x_ref, p_ref)
         prob = {"x": ca.vertcat(th, v), "p": ca.vertcat(p, t0), "f": obj, "g": G[keep.tolist()]}
-        self.solvers = [ca.nlpsol("proj", "ipopt", prob, IPOPT_OPTIONS),
-                        ca.nlpsol("proj_lbfgs", "ipopt", prob, {**IPOPT_OPTIONS, **LBFGS})]
+        # the quasi-Newton fallback is compiled only when the exact-Hessian pass fails
+        self._prob = prob
+        self.solvers = [ca.nlpsol("proj", "ipopt", prob, IPOPT_OPTIONS)]
         self._g_all = ca.Function("g_all", [ca.vertcat(th, v), ca.vertcat(p, t0)], [G])
         self._lb_all, self._ub_all = lbg, ubg
         free = list(range(family.n_params)) if reduction is None else list(reduction.free)
@@ -164,7 +168,10 @@ class _Projection:
         theta0 = np.asarray(theta0, float) if red is None else red.restrict(theta0)
         x0 = np.concatenate([theta0, np.zeros(self.nv)])
         pp = np.concatenate([scene_parameters(scene), theta0])
-        for solver in self.solvers:
+        for k in range(2):
+            if k == len(self.solvers):
+                self.solvers.append(ca.nlpsol("proj_lbfgs", "ipopt", self._prob, {**IPOPT_OPTIONS, **LBFGS}))
+            solver = self.solvers[k]
             sol = solver(x0=x0, p=pp, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
             x = np.asarray(sol["x"]).ravel()
             g = np.asarray(self._g_all(x, pp)).ravel()
@@ -209,10 +216,12 @@ class FamilySolver:
         the note says so. ``"require"``: the symmetric optimum, without the check. ``"off"``:
         the full parameter space always.
     breaking_step : how far (in wall fractions, max norm) the check pushes the parameters.
+    check_failed : run the evaluator at ``theta*`` also when the NLP failed (default). The ranking,
+        which drops failed results unread, turns it off; successful results are always checked.
     """
 
     def __init__(self, family: Family, options: dict | None = None, angle_margin: float = 1e-6,
-                 symmetry: str = "auto", breaking_step: float = 0.02):
+                 symmetry: str = "auto", breaking_step: float = 0.02, check_failed: bool = True):
         self.family = family
         self.options = options or {}
         self.angle_margin = angle_margin
@@ -220,6 +229,7 @@ class FamilySolver:
         if not (isinstance(breaking_step, (int, float)) and 0.0 < breaking_step < 0.5):
             raise InputError(f"breaking_step must be a number in (0, 0.5), got {breaking_step!r}")
         self.breaking_step = float(breaking_step)
+        self.check_failed = bool(check_failed)
         self._nlps: dict[tuple, FamilyNLP] = {}
         self._proj: dict[tuple, _Projection] = {}
 
@@ -338,25 +348,35 @@ class FamilySolver:
                     red: Reduction | None = None) -> OptimizationResult:
         fam = self.family
         box = scene.box
-        reference = fam.configuration(th0, box)
-        if fam.n_params and (red is None or red.n_free):
-            th1, ok = self._project(reference, scene, th0, red)
+        th1 = np.asarray(th0, float) if red is None or not fam.n_params else red.expand(red.restrict(th0))
+        reference = fam.configuration(th1, box)
+        ev = evaluate(scene, reference)
+        if not ev.admissible and fam.n_params and (red is None or red.n_free):
+            # project onto the admissible parameters only when the start is not admissible: an
+            # admissible start is its own projection, and moving it by the solver's 1e-10 splits
+            # coinciding slip hyperplanes of uniform lattices into thousands of thin faces
+            th1, ok = self._project(reference, scene, th1, red)
             if not ok:
                 raise RuntimeError(f"{fam.name}: no admissible parameters near the start")
             reference = fam.configuration(th1, box)
-        elif fam.n_params:
-            th1 = red.expand(np.zeros(0))  # the symmetry fixes every parameter
-            reference = fam.configuration(th1, box)
-        else:
-            th1 = np.zeros(0)
-        ev = evaluate(scene, reference)
+            ev = evaluate(scene, reference)
         if not ev.admissible:
             raise RuntimeError(f"{fam.name}: not kinematically admissible")
         mech, x0, notes = self._start(scene, reference, ev, th1, red)
         nlp = self._nlp(reference, mech, x0, scene_parameters(scene), red)
         if warm is not None and warm.x is not None and len(warm.x) == nlp.n_vars and warm.reduction == red:
             x0 = warm.x
-        return self._finish(scene, nlp, nlp.solve(scene, x0), reference, mech, notes, red)
+        # a start that is not realizable (zero forces) rarely converges: measured at 4x4 lattices / 3
+        # reflections, 42 of the 62 failures (most at 3 x 1000 iterations) and 4 of the 27 successes
+        # (all within 68 iterations). Such a start gets one pass of at most UNREALIZABLE_START_ITER.
+        if ev.realizable:
+            raw = nlp.solve(scene, x0)
+        else:
+            raw = nlp.solve(scene, x0, rounds=1, max_iter=UNREALIZABLE_START_ITER)
+            if raw["status"] == "Maximum_Iterations_Exceeded":
+                notes.append(f"the start is not realizable and the NLP did not converge in "
+                             f"{UNREALIZABLE_START_ITER} iterations (the cap for such starts)")
+        return self._finish(scene, nlp, raw, reference, mech, notes, red)
 
     def _start(self, scene: Scene, reference: Configuration, ev: Evaluation, theta: np.ndarray,
                red: Reduction | None) -> tuple[Mechanism, np.ndarray, list]:
@@ -405,11 +425,15 @@ class FamilySolver:
         lo, hi = np.array(fam.lower), np.array(fam.upper)
         at_bound = [fam.param_names[i] for i in range(fam.n_params)
                     if min(theta[i] - lo[i], hi[i] - theta[i]) <= 1e-7]
+        success = raw["success"] and raw["violation"] <= 1e-8
+        lean = not success and not self.check_failed
+        if lean:
+            notes.append("the NLP failed: the evaluator was not run at theta*")
         check, cfg, preserved = None, None, False
         try:
             cfg = fam.configuration(theta, box)
             preserved = cfg.is_isomorphic(reference)
-            check = evaluate(scene, cfg)
+            check = None if lean else evaluate(scene, cfg)
         except ConfigurationError as exc:
             notes.append(f"the optimum does not rebuild: {exc}")
         if not preserved:
@@ -418,6 +442,7 @@ class FamilySolver:
         if at_bound:
             notes.append("degenerate boundary solution: " + ", ".join(at_bound) + " at its bound "
                          "(a vertex ran into a corner or a cell vanished)")
+        if at_bound and not lean:
             near = 2 * max(np.max(lo), 1.0 - np.min(hi), 1e-7) if fam.n_params else 0.0
             snapped = np.where(theta <= near, 0.0, np.where(theta >= 1.0 - near, 1.0, theta))
             try:
@@ -428,7 +453,6 @@ class FamilySolver:
                              f"{len(bcfg.segments)} segment(s), e = {bev.dissipation}")
             except ConfigurationError as exc:
                 notes.append(f"moved into the corner it is no valid layout ({exc})")
-        success = raw["success"] and raw["violation"] <= 1e-8
         if check is not None and check.realizable and success:
             if abs(check.dissipation - raw["e"]) > 1e-6 * max(1.0, abs(raw["e"])):
                 notes.append(f"the evaluator's e = {check.dissipation:.12g} differs from the NLP's")

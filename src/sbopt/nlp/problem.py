@@ -227,9 +227,11 @@ class FamilyNLP:
         theta = np.asarray(theta, float)
         return theta if self.reduction is None else self.reduction.restrict(theta)
 
-    def solve(self, scene: Scene, x0: np.ndarray, rounds: int = 3, polish: bool = True) -> dict:
+    def solve(self, scene: Scene, x0: np.ndarray, rounds: int = 3, polish: bool = True,
+              max_iter: int | None = None) -> dict:
         """Solve from ``x0``; up to ``rounds`` passes (quasi-Newton, exact Hessian, ...) until IPOPT
-        reports full convergence."""
+        reports full convergence. ``max_iter`` caps the iterations of each pass (a solver compiled
+        with that cap, cached; default: the options' ``ipopt.max_iter``)."""
         p = scene_parameters(scene)
         x = np.clip(np.asarray(x0, float), self.lbx, self.ubx)
         import time
@@ -237,7 +239,10 @@ class FamilyNLP:
         iters, t0 = 0, time.perf_counter()
         lam = {}
         for k in range(rounds):
-            solver = self.solver if k % 2 == 0 else self._exact_solver()
+            if max_iter is None:
+                solver = self.solver if k % 2 == 0 else self._exact_solver()
+            else:
+                solver = self._capped_solver(int(max_iter), exact=k % 2 == 1)
             sol = solver(x0=x, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg, **lam)
             stats = solver.stats()
             iters += int(stats.get("iter_count", 0))
@@ -264,6 +269,17 @@ class FamilyNLP:
             "iterations": int(stats.get("iter_count", -1)), "time": float(stats.get("t_wall_total", np.nan)),
             "violation": viol, "rounds": stats["rounds"],
         }
+
+    def _capped_solver(self, max_iter: int, exact: bool):
+        key = ("capped", max_iter, exact)
+        if self._exact is None:
+            self._exact = {}
+        if key not in self._exact:
+            opts = {**self._opts, "ipopt.max_iter": max_iter}
+            if not exact:
+                opts.update(LBFGS)
+            self._exact[key] = ca.nlpsol(f"sbopt_capped_{self.family.kind}", "ipopt", self._problem, opts)
+        return self._exact[key]
 
     def _exact_solver(self, warm: bool = False):
         if self._exact is None:
