@@ -54,6 +54,11 @@ SYMMETRY_MODES = ("auto", "require", "off")
 #: IPOPT iterations (one pass) for a start whose mechanism is not realizable (see ``_solve_from``).
 UNREALIZABLE_START_ITER = 200
 
+#: The projection (a least-distance problem) converges in tens of iterations when an admissible
+#: layout is near; the 1000-iteration runs measured at 4x4 lattices / 3 reflections all ended in
+#: failure, so each of its two passes stops at 300.
+PROJECTION_OPTIONS = {**IPOPT_OPTIONS, "ipopt.max_iter": 300}
+
 
 @dataclass(frozen=True)
 class OptimizationResult:
@@ -154,7 +159,7 @@ class _Projection:
         prob = {"x": ca.vertcat(th, v), "p": ca.vertcat(p, t0), "f": obj, "g": G[keep.tolist()]}
         # the quasi-Newton fallback is compiled only when the exact-Hessian pass fails
         self._prob = prob
-        self.solvers = [ca.nlpsol("proj", "ipopt", prob, IPOPT_OPTIONS)]
+        self.solvers = [ca.nlpsol("proj", "ipopt", prob, PROJECTION_OPTIONS)]
         self._g_all = ca.Function("g_all", [ca.vertcat(th, v), ca.vertcat(p, t0)], [G])
         self._lb_all, self._ub_all = lbg, ubg
         free = list(range(family.n_params)) if reduction is None else list(reduction.free)
@@ -170,7 +175,7 @@ class _Projection:
         pp = np.concatenate([scene_parameters(scene), theta0])
         for k in range(2):
             if k == len(self.solvers):
-                self.solvers.append(ca.nlpsol("proj_lbfgs", "ipopt", self._prob, {**IPOPT_OPTIONS, **LBFGS}))
+                self.solvers.append(ca.nlpsol("proj_lbfgs", "ipopt", self._prob, {**PROJECTION_OPTIONS, **LBFGS}))
             solver = self.solvers[k]
             sol = solver(x0=x0, p=pp, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
             x = np.asarray(sol["x"]).ravel()
