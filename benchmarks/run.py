@@ -489,10 +489,15 @@ NOTES = [
     "- **Noise.** The 2 cores were shared (see the load average); single timings of the long rows "
     "(the rank at the issue's limits, the 41x41 LP, the sweep) can be off by tens of percent. The "
     "ratios in the family table are measured back to back and are more stable.",
-    "- **What the NLP time holds.** `FamilySolver.solve` runs a projection NLP (the admissible parameters "
-    "nearest the start), the evaluator at the start (it chooses the mechanism), IPOPT (a quasi-Newton pass "
-    "and a Newton polish) and the evaluator again at the optimum (the check). The note of each NLP row gives "
-    "IPOPT alone; the two evaluator calls are about as expensive as IPOPT on these small families.",
+    "- **What the NLP time holds.** A cold `FamilySolver.solve` runs the evaluator at the start (it chooses "
+    "the mechanism; a projection NLP first when the start is not admissible, as the off-optimum starts of "
+    "these rows are not), IPOPT (a quasi-Newton pass and a Newton polish) and the evaluator again at the "
+    "optimum (the check). A warm solve (a sweep step) resumes the neighbour's compiled NLP from its solution: "
+    "IPOPT and the check only. The note of each NLP row gives IPOPT alone; the evaluator's check is what "
+    "remains, and on the frictional X (no parameters) it is the whole of SLSQP's one call.",
+    "- **Symmetry.** The cold starts of these rows are not symmetric and the warm solves keep the "
+    "neighbour's full-space NLP, so the NLPs run in the full parameter space; `sbopt rank` "
+    "starts symmetric families on their fixed points and runs the symmetry-breaking check (`docs/nlp.md`).",
     "- **The baseline on lattices.** Off the uniform cells a lattice is not kinematically admissible, so "
     "SLSQP's finite differences step off the admissible set and see the penalty: from a non-uniform start "
     "it cannot move, from a uniform start the angle is already fixed by the box and it returns the start. "

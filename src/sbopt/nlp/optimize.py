@@ -28,10 +28,8 @@ Examples
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
-from typing import Any, Mapping
+from dataclasses import replace
 
-import casadi as ca
 import numpy as np
 
 from sbopt.arrangement import ConfigurationError
@@ -41,150 +39,17 @@ from sbopt.evaluate import Evaluation, evaluate, slip_signs
 from sbopt.families.base import Family
 from sbopt.families.symmetry import Reduction
 from sbopt.families.symmetry import reduction as symmetry_reduction
-from sbopt.geometry import geometry
-from sbopt.kinematics import kinematic_system
-from sbopt.nlp.problem import (IPOPT_OPTIONS, LBFGS, FamilyNLP, Mechanism, independent_rows, reduced_parameters,
-                               scene_parameters)
-from sbopt.scene import COMPRESSING_WALLS, Scene
+from sbopt.nlp.problem import FamilyNLP, Mechanism, scene_parameters
+from sbopt.nlp.projection import Projection
+from sbopt.nlp.result import OptimizationResult
+from sbopt.scene import Scene
 
-__all__ = ["OptimizationResult", "FamilySolver", "optimize", "SYMMETRY_MODES"]
+__all__ = ["FamilySolver", "optimize", "SYMMETRY_MODES", "UNREALIZABLE_START_ITER"]
 
 SYMMETRY_MODES = ("auto", "require", "off")
 
 #: IPOPT iterations (one pass) for a start whose mechanism is not realizable (see ``_solve_from``).
 UNREALIZABLE_START_ITER = 200
-
-#: The projection (a least-distance problem) converges in tens of iterations when an admissible
-#: layout is near; the 1000-iteration runs measured at 4x4 lattices / 3 reflections all ended in
-#: failure, so each of its two passes stops at 300.
-PROJECTION_OPTIONS = {**IPOPT_OPTIONS, "ipopt.max_iter": 300}
-
-
-@dataclass(frozen=True)
-class OptimizationResult:
-    """The optimum of one family in one scene. Query variables by name with :meth:`value`."""
-
-    family: str
-    label: str
-    status: str
-    success: bool
-    iterations: int
-    time_s: float
-    theta: np.ndarray
-    angles: np.ndarray
-    dissipation: float
-    stress_ratio: float
-    stress_ratio_walls: float
-    n_vars: int
-    n_cons: int
-    values: Mapping[str, np.ndarray] = field(repr=False)
-    check: Evaluation | None = field(repr=False, default=None)
-    configuration: Configuration | None = field(repr=False, default=None)
-    topology_preserved: bool = True
-    degenerate: bool = False
-    notes: tuple[str, ...] = ()
-    x: np.ndarray | None = field(repr=False, default=None)
-    boundary: tuple | None = field(repr=False, default=None)
-    symmetry: tuple[str, ...] = ()
-    symmetry_check: str = "none"
-    reduction: Reduction | None = field(repr=False, default=None)
-    reference: Configuration | None = field(repr=False, default=None)
-    mechanism: Mechanism | None = field(repr=False, default=None)
-
-    def value(self, name: str) -> np.ndarray:
-        """``theta``, ``v`` (domain velocities, x/y interleaved), ``N``, ``Nc``, ``T``, ``slip``, ``angles``."""
-        if name not in self.values:
-            raise KeyError(f"unknown variable {name!r}; known: {sorted(self.values)}")
-        return self.values[name]
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "family": self.family,
-            "label": self.label,
-            "status": self.status,
-            "success": self.success,
-            "iterations": self.iterations,
-            "time_s": self.time_s,
-            "params": [float(t) for t in self.theta],
-            "angles_deg": [float(np.degrees(a)) for a in self.angles],
-            "dissipation": self.dissipation,
-            "stress_ratio": self.stress_ratio,
-            "stress_ratio_walls": self.stress_ratio_walls,
-            "nlp": {"variables": self.n_vars, "constraints": self.n_cons},
-            "symmetry": {"transforms": list(self.symmetry), "check": self.symmetry_check},
-            "realizable": bool(self.check.realizable) if self.check is not None else False,
-            "topology_preserved": self.topology_preserved,
-            "degenerate": self.degenerate,
-            "notes": list(self.notes),
-        }
-
-
-class _Projection:
-    """min |theta - theta0|^2 subject to the kinematics of the reference topology."""
-
-    def __init__(self, family: Family, reference: Configuration, scene: Scene, reduction: Reduction | None = None):
-        topo = reference.topology
-        self.reduction = reduction
-        self.n = family.n_params if reduction is None else reduction.n_free
-        p = ca.SX.sym("p", 5)
-        t0 = ca.SX.sym("t0", self.n)
-        th = ca.SX.sym("theta", self.n)
-        v = ca.SX.sym("v", 2 * topo.n_domains)
-        Lx, Ly = p[3], p[4]
-        theta = reduced_parameters(th, family.n_params, reduction)
-        geo = geometry(reference, family.build(theta, Lx, Ly), Lx, Ly)
-        g = [kinematic_system(topo, geo.normals, Lx / 2, Ly / 2).residual(v)]
-        lbg = [0.0] * g[0].shape[0]
-        ubg = list(lbg)
-        for expr, lo, hi in family.constraints(theta):
-            g.append(ca.vec(ca.SX(expr)))
-            lbg.append(lo)
-            ubg.append(hi)
-        for i in (reduction.dependent if reduction is not None else ()):
-            g.append(ca.vec(ca.SX(theta[i])))
-            lbg.append(family.lower[i])
-            ubg.append(family.upper[i])
-        obj = ca.sumsqr(th - t0) + 1e-10 * ca.sumsqr(v)
-        self.nv = 2 * topo.n_domains
-        G = ca.vertcat(*g)
-        lbg, ubg = np.array(lbg, float), np.array(ubg, float)
-        # reference point for the choice of independent rows: the start and its least-squares velocities
-        A = kinematic_system(topo, reference.normals, scene.box.width / 2, scene.box.height / 2)
-        v_ref = np.linalg.lstsq(A.matrix(), np.asarray(A.rhs, float), rcond=None)[0]
-        th_ref = np.array(family.theta0 if len(family.theta0) == family.n_params else np.zeros(family.n_params))
-        th_ref = th_ref if reduction is None else reduction.restrict(th_ref)
-        x_ref = np.concatenate([th_ref, v_ref])
-        p_ref = np.concatenate([scene_parameters(scene), th_ref])
-        keep = independent_rows(G, ca.vertcat(th, v), ca.vertcat(p, t0), lbg, ubg, x_ref, p_ref)
-        prob = {"x": ca.vertcat(th, v), "p": ca.vertcat(p, t0), "f": obj, "g": G[keep.tolist()]}
-        # the quasi-Newton fallback is compiled only when the exact-Hessian pass fails
-        self._prob = prob
-        self.solvers = [ca.nlpsol("proj", "ipopt", prob, PROJECTION_OPTIONS)]
-        self._g_all = ca.Function("g_all", [ca.vertcat(th, v), ca.vertcat(p, t0)], [G])
-        self._lb_all, self._ub_all = lbg, ubg
-        free = list(range(family.n_params)) if reduction is None else list(reduction.free)
-        self.lbx = np.concatenate([np.asarray(family.lower, float)[free], np.full(self.nv, -np.inf)])
-        self.ubx = np.concatenate([np.asarray(family.upper, float)[free], np.full(self.nv, np.inf)])
-        self.lbg, self.ubg = lbg[keep], ubg[keep]
-
-    def __call__(self, scene: Scene, theta0: np.ndarray) -> tuple[np.ndarray, bool]:
-        """The admissible parameters nearest ``theta0`` (full vectors in and out) and whether found."""
-        red = self.reduction
-        theta0 = np.asarray(theta0, float) if red is None else red.restrict(theta0)
-        x0 = np.concatenate([theta0, np.zeros(self.nv)])
-        pp = np.concatenate([scene_parameters(scene), theta0])
-        for k in range(2):
-            if k == len(self.solvers):
-                self.solvers.append(ca.nlpsol("proj_lbfgs", "ipopt", self._prob, {**PROJECTION_OPTIONS, **LBFGS}))
-            solver = self.solvers[k]
-            sol = solver(x0=x0, p=pp, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
-            x = np.asarray(sol["x"]).ravel()
-            g = np.asarray(self._g_all(x, pp)).ravel()
-            viol = float(np.max(np.concatenate([[0.0], self._lb_all - g, g - self._ub_all])))
-            theta = x[: self.n] if red is None else red.expand(x[: self.n])
-            if bool(solver.stats().get("success", False)) and viol <= 1e-9 * scene.box.size:
-                return theta, True
-        return theta, False
 
 
 def _signs(x: np.ndarray, tol: float) -> tuple[int, ...]:
@@ -236,7 +101,7 @@ class FamilySolver:
         self.breaking_step = float(breaking_step)
         self.check_failed = bool(check_failed)
         self._nlps: dict[tuple, FamilyNLP] = {}
-        self._proj: dict[tuple, _Projection] = {}
+        self._proj: dict[tuple, Projection] = {}
 
     def _nlp(self, reference: Configuration, mech: Mechanism, x_ref, p_ref, red: Reduction | None) -> FamilyNLP:
         key = (reference.canonical_key(symmetric=False), len(reference.segments), mech, red)
@@ -248,7 +113,7 @@ class FamilySolver:
     def _project(self, reference: Configuration, scene: Scene, theta0: np.ndarray, red: Reduction | None):
         key = (reference.canonical_key(symmetric=False), red)
         if key not in self._proj:
-            self._proj[key] = _Projection(self.family, reference, scene, red)
+            self._proj[key] = Projection(self.family, reference, scene, red)
         return self._proj[key](scene, theta0)
 
     def reduction_at(self, theta) -> Reduction | None:

@@ -1,0 +1,89 @@
+"""The projection NLP: the kinematically admissible parameters nearest a start."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from sbopt.configuration import Configuration
+from sbopt.families.base import Family
+from sbopt.families.symmetry import Reduction
+from sbopt.geometry import geometry
+from sbopt.kinematics import kinematic_system
+from sbopt.nlp.problem import IPOPT_OPTIONS, LBFGS, independent_rows, reduced_parameters, scene_parameters
+from sbopt.scene import Scene
+
+__all__ = ["Projection", "PROJECTION_OPTIONS"]
+
+#: The projection (a least-distance problem) converges in tens of iterations when an admissible
+#: layout is near; the 1000-iteration runs measured at 4x4 lattices / 3 reflections all ended in
+#: failure, so each of its two passes stops at 300.
+PROJECTION_OPTIONS = {**IPOPT_OPTIONS, "ipopt.max_iter": 300}
+
+
+class Projection:
+    """min |theta - theta0|^2 subject to the kinematics of the reference topology."""
+
+    def __init__(self, family: Family, reference: Configuration, scene: Scene, reduction: Reduction | None = None):
+        topo = reference.topology
+        self.reduction = reduction
+        self.n = family.n_params if reduction is None else reduction.n_free
+        p = ca.SX.sym("p", 5)
+        t0 = ca.SX.sym("t0", self.n)
+        th = ca.SX.sym("theta", self.n)
+        v = ca.SX.sym("v", 2 * topo.n_domains)
+        Lx, Ly = p[3], p[4]
+        theta = reduced_parameters(th, family.n_params, reduction)
+        geo = geometry(reference, family.build(theta, Lx, Ly), Lx, Ly)
+        g = [kinematic_system(topo, geo.normals, Lx / 2, Ly / 2).residual(v)]
+        lbg = [0.0] * g[0].shape[0]
+        ubg = list(lbg)
+        for expr, lo, hi in family.constraints(theta):
+            g.append(ca.vec(ca.SX(expr)))
+            lbg.append(lo)
+            ubg.append(hi)
+        for i in (reduction.dependent if reduction is not None else ()):
+            g.append(ca.vec(ca.SX(theta[i])))
+            lbg.append(family.lower[i])
+            ubg.append(family.upper[i])
+        obj = ca.sumsqr(th - t0) + 1e-10 * ca.sumsqr(v)
+        self.nv = 2 * topo.n_domains
+        G = ca.vertcat(*g)
+        lbg, ubg = np.array(lbg, float), np.array(ubg, float)
+        # reference point for the choice of independent rows: the start and its least-squares velocities
+        A = kinematic_system(topo, reference.normals, scene.box.width / 2, scene.box.height / 2)
+        v_ref = np.linalg.lstsq(A.matrix(), np.asarray(A.rhs, float), rcond=None)[0]
+        th_ref = np.array(family.theta0 if len(family.theta0) == family.n_params else np.zeros(family.n_params))
+        th_ref = th_ref if reduction is None else reduction.restrict(th_ref)
+        x_ref = np.concatenate([th_ref, v_ref])
+        p_ref = np.concatenate([scene_parameters(scene), th_ref])
+        keep = independent_rows(G, ca.vertcat(th, v), ca.vertcat(p, t0), lbg, ubg, x_ref, p_ref)
+        prob = {"x": ca.vertcat(th, v), "p": ca.vertcat(p, t0), "f": obj, "g": G[keep.tolist()]}
+        # the quasi-Newton fallback is compiled only when the exact-Hessian pass fails
+        self._prob = prob
+        self.solvers = [ca.nlpsol("proj", "ipopt", prob, PROJECTION_OPTIONS)]
+        self._g_all = ca.Function("g_all", [ca.vertcat(th, v), ca.vertcat(p, t0)], [G])
+        self._lb_all, self._ub_all = lbg, ubg
+        free = list(range(family.n_params)) if reduction is None else list(reduction.free)
+        self.lbx = np.concatenate([np.asarray(family.lower, float)[free], np.full(self.nv, -np.inf)])
+        self.ubx = np.concatenate([np.asarray(family.upper, float)[free], np.full(self.nv, np.inf)])
+        self.lbg, self.ubg = lbg[keep], ubg[keep]
+
+    def __call__(self, scene: Scene, theta0: np.ndarray) -> tuple[np.ndarray, bool]:
+        """The admissible parameters nearest ``theta0`` (full vectors in and out) and whether found."""
+        red = self.reduction
+        theta0 = np.asarray(theta0, float) if red is None else red.restrict(theta0)
+        x0 = np.concatenate([theta0, np.zeros(self.nv)])
+        pp = np.concatenate([scene_parameters(scene), theta0])
+        for k in range(2):
+            if k == len(self.solvers):
+                self.solvers.append(ca.nlpsol("proj_lbfgs", "ipopt", self._prob, {**PROJECTION_OPTIONS, **LBFGS}))
+            solver = self.solvers[k]
+            sol = solver(x0=x0, p=pp, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+            x = np.asarray(sol["x"]).ravel()
+            g = np.asarray(self._g_all(x, pp)).ravel()
+            viol = float(np.max(np.concatenate([[0.0], self._lb_all - g, g - self._ub_all])))
+            theta = x[: self.n] if red is None else red.expand(x[: self.n])
+            if bool(solver.stats().get("success", False)) and viol <= 1e-9 * scene.box.size:
+                return theta, True
+        return theta, False
