@@ -149,17 +149,12 @@ def test_rank_skips_only_the_checks_of_failed_nlps():
     """The ranking's solvers skip the evaluator at theta* where the NLP failed (the ranking drops those
     results unread). SECOND METHOD: the same ranking with solvers that run every check gives the same
     JSON (times aside); a failed result has no check and says why, a successful one is checked."""
+    from test_hard_cases import _strip_times as strip
+
     from sbopt import ranking
     from sbopt.nlp import FamilySolver
 
     sc = Scene.from_aspect(0.6, mu=0.2176)
-
-    def strip(d):
-        if isinstance(d, dict):
-            return {k: strip(v) for k, v in d.items() if k != "time_s"}
-        if isinstance(d, list):
-            return [strip(v) for v in d]
-        return d
 
     # lattice 1x3: its NLP fails in this scene (IPOPT: infeasible); the others succeed
     fams = [lattice(1, 3), lattice(2, 1), lattice(2, 2), x_pattern(), path_family(("top",), "BL", "BR")]

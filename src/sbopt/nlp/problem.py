@@ -35,7 +35,8 @@ from sbopt.kinematics import kinematic_system, slip_system, wall_slip_system
 from sbopt.scene import COMPRESSING_WALLS, Scene
 from sbopt.statics import statics_system
 
-__all__ = ["Mechanism", "FamilyNLP", "IPOPT_OPTIONS", "scene_parameters", "independent_rows", "reduced_parameters"]
+__all__ = ["Mechanism", "FamilyNLP", "IPOPT_OPTIONS", "scene_parameters", "independent_rows", "reduced_parameters",
+           "reduced_bounds"]
 
 IPOPT_OPTIONS = {
     "ipopt.print_level": 0,
@@ -101,6 +102,16 @@ def reduced_parameters(th, n: int, reduction: Reduction | None) -> list:
     return out
 
 
+def reduced_bounds(family: Family, reduction: Reduction | None) -> tuple[np.ndarray, np.ndarray, list]:
+    """Bounds of the decision parameters (the free ones when reduced) and ``(i, lo, hi)`` for each
+    dependent parameter, whose own bounds become inequality constraints on ``theta[i]``."""
+    lower, upper = np.asarray(family.lower, float), np.asarray(family.upper, float)
+    if reduction is None:
+        return lower, upper, []
+    free = list(reduction.free)
+    return lower[free], upper[free], [(i, lower[i], upper[i]) for i in reduction.dependent]
+
+
 def scene_parameters(scene: Scene) -> np.ndarray:
     return np.array([scene.mu, scene.wall_friction, scene.sigma_xx, scene.box.width, scene.box.height])
 
@@ -163,8 +174,9 @@ class FamilyNLP:
             add(-f[jt] - bound, -ca.inf, 0.0)
         for expr, lo, hi in family.constraints(theta):
             add(expr, lo, hi)
-        for i in (reduction.dependent if reduction is not None else ()):
-            add(theta[i], family.lower[i], family.upper[i])
+        th_lower, th_upper, dependent = reduced_bounds(family, reduction)
+        for i, lo, hi in dependent:
+            add(theta[i], lo, hi)
 
         edot = 0.0
         for k, s in enumerate(mechanism.segment_signs):
@@ -203,9 +215,8 @@ class FamilyNLP:
         self.lbg, self.ubg = lbg, ubg
         lbx = np.full(self.n_vars, -np.inf)
         ubx = np.full(self.n_vars, np.inf)
-        free = list(reduction.free) if reduction is not None else list(range(family.n_params))
-        lbx[self.index["theta"]] = np.asarray(family.lower, float)[free]
-        ubx[self.index["theta"]] = np.asarray(family.upper, float)[free]
+        lbx[self.index["theta"]] = th_lower
+        ubx[self.index["theta"]] = th_upper
         lbx[n0 : n0 + K + Cc] = 0.0
         self.lbx, self.ubx = lbx, ubx
         opts = dict(IPOPT_OPTIONS)
@@ -213,7 +224,7 @@ class FamilyNLP:
         self._problem = {"x": x, "p": p, "f": (sigma_yy / sxx - 1.0) if objective == "stress" else e, "g": G}
         self._opts = opts
         self.solver = ca.nlpsol("sbopt_" + family.kind, "ipopt", self._problem, {**LBFGS, **opts})
-        self._exact = None
+        self._variants: dict = {}  # solvers compiled on demand: exact Hessian, warm polish, capped
         self._aux = ca.Function("aux", [x, p], [e, sigma_yy, dv, w, ca.vertcat(*[ca.atan2(ca.fabs(t[1]), ca.fabs(t[0])) for t in geo.tangents])])
 
     def theta_of(self, x: np.ndarray) -> np.ndarray:
@@ -221,11 +232,6 @@ class FamilyNLP:
         parameters when the NLP is reduced to a symmetry)."""
         th = np.asarray(x, float)[self.index["theta"]]
         return th if self.reduction is None else self.reduction.expand(th)
-
-    def start(self, theta: np.ndarray) -> np.ndarray:
-        """The decision variables that stand for ``theta`` (its free parameters when reduced)."""
-        theta = np.asarray(theta, float)
-        return theta if self.reduction is None else self.reduction.restrict(theta)
 
     def solve(self, scene: Scene, x0: np.ndarray, rounds: int = 3, polish: bool = True,
               max_iter: int | None = None) -> dict:
@@ -272,22 +278,19 @@ class FamilyNLP:
 
     def _capped_solver(self, max_iter: int, exact: bool):
         key = ("capped", max_iter, exact)
-        if self._exact is None:
-            self._exact = {}
-        if key not in self._exact:
+        if key not in self._variants:
             opts = {**self._opts, "ipopt.max_iter": max_iter}
             if not exact:
                 opts.update(LBFGS)
-            self._exact[key] = ca.nlpsol(f"sbopt_capped_{self.family.kind}", "ipopt", self._problem, opts)
-        return self._exact[key]
+            self._variants[key] = ca.nlpsol(f"sbopt_capped_{self.family.kind}", "ipopt", self._problem, opts)
+        return self._variants[key]
 
     def _exact_solver(self, warm: bool = False):
-        if self._exact is None:
-            self._exact = {}
-        if warm not in self._exact:
+        key = ("exact", warm)
+        if key not in self._variants:
             opts = dict(self._opts)
             if warm:
                 opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-10,
                              "ipopt.warm_start_bound_push": 1e-12, "ipopt.warm_start_mult_bound_push": 1e-12})
-            self._exact[warm] = ca.nlpsol(f"sbopt_exact_{self.family.kind}_{int(warm)}", "ipopt", self._problem, opts)
-        return self._exact[warm]
+            self._variants[key] = ca.nlpsol(f"sbopt_exact_{self.family.kind}_{int(warm)}", "ipopt", self._problem, opts)
+        return self._variants[key]

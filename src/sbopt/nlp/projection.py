@@ -10,7 +10,8 @@ from sbopt.families.base import Family
 from sbopt.families.symmetry import Reduction
 from sbopt.geometry import geometry
 from sbopt.kinematics import kinematic_system
-from sbopt.nlp.problem import IPOPT_OPTIONS, LBFGS, independent_rows, reduced_parameters, scene_parameters
+from sbopt.nlp.problem import (IPOPT_OPTIONS, LBFGS, independent_rows, reduced_bounds, reduced_parameters,
+                               scene_parameters)
 from sbopt.scene import Scene
 
 __all__ = ["Projection", "PROJECTION_OPTIONS"]
@@ -42,10 +43,11 @@ class Projection:
             g.append(ca.vec(ca.SX(expr)))
             lbg.append(lo)
             ubg.append(hi)
-        for i in (reduction.dependent if reduction is not None else ()):
+        th_lower, th_upper, dependent = reduced_bounds(family, reduction)
+        for i, lo, hi in dependent:
             g.append(ca.vec(ca.SX(theta[i])))
-            lbg.append(family.lower[i])
-            ubg.append(family.upper[i])
+            lbg.append(lo)
+            ubg.append(hi)
         obj = ca.sumsqr(th - t0) + 1e-10 * ca.sumsqr(v)
         self.nv = 2 * topo.n_domains
         G = ca.vertcat(*g)
@@ -64,9 +66,8 @@ class Projection:
         self.solvers = [ca.nlpsol("proj", "ipopt", prob, PROJECTION_OPTIONS)]
         self._g_all = ca.Function("g_all", [ca.vertcat(th, v), ca.vertcat(p, t0)], [G])
         self._lb_all, self._ub_all = lbg, ubg
-        free = list(range(family.n_params)) if reduction is None else list(reduction.free)
-        self.lbx = np.concatenate([np.asarray(family.lower, float)[free], np.full(self.nv, -np.inf)])
-        self.ubx = np.concatenate([np.asarray(family.upper, float)[free], np.full(self.nv, np.inf)])
+        self.lbx = np.concatenate([th_lower, np.full(self.nv, -np.inf)])
+        self.ubx = np.concatenate([th_upper, np.full(self.nv, np.inf)])
         self.lbg, self.ubg = lbg[keep], ubg[keep]
 
     def __call__(self, scene: Scene, theta0: np.ndarray) -> tuple[np.ndarray, bool]:
