@@ -11,80 +11,32 @@ Within one face the balanced forces do no work on the free modes, so the
 dissipation depends only on the face, not on the point chosen in it.
 
 Faces are enumerated depth first, each partial pattern checked by a small LP
-(scipy's HiGHS, called as ``linprog(method="highs")`` calls it: :func:`_linprog`) that maximises
-the margin of the strict inequalities.
+(:mod:`sbopt.lp`, HiGHS) that maximises the margin of the strict inequalities.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from sbopt.lp import LP
+from sbopt.lp import solve as solve_lp
+
 __all__ = ["sign_patterns"]
-
-_HIGHS_OPTIONS = None
-
-
-def _highs_options():
-    """The options ``linprog(method="highs")`` passes to HiGHS (scipy 1.17 ``_linprog_highs``: presolve
-    on, no debug output, no log, dual simplex strategy), built once."""
-    global _HIGHS_OPTIONS
-    if _HIGHS_OPTIONS is None:
-        import scipy.optimize._highspy._core as _h
-
-        opts = _h.HighsOptions()
-        opts.presolve = "on"
-        opts.highs_debug_level = _h.HighsDebugLevel.kHighsDebugLevelNone
-        opts.log_to_console = False
-        opts.output_flag = False
-        opts.simplex_strategy = _h.simplex_constants.SimplexStrategy.kSimplexStrategyDual
-        _HIGHS_OPTIONS = opts
-    return _HIGHS_OPTIONS
 
 
 def _linprog(c, A_ub, b_ub, A_eq, b_eq, bounds):
-    """``scipy.optimize.linprog(c, A_ub, b_ub, A_eq, b_eq, bounds, method="highs")`` without its per-call
-    overhead (input cleaning, option checks, dual bookkeeping): the same model (rows ``A_ub`` then
-    ``A_eq``, infinities as ``kHighsInf``) and the same options go to scipy's own HiGHS, and the solution
-    passes the same validity check (``_check_result``). Returns ``(x, fun)`` where linprog's status is 0,
-    else None. A test compares it with linprog on the enumeration's LPs."""
-    import scipy.optimize._highspy._core as _h
-    from scipy.optimize._linprog_util import _check_result
-    from scipy.sparse import csc_array
-
+    """``min c x`` with ``A_ub x <= b_ub``, ``A_eq x = b_eq`` and box ``bounds`` (``None`` for no bound),
+    through :func:`sbopt.lp.solve`. Returns ``(x, fun)`` when optimal, else None."""
     n = len(c)
     A_ub = np.zeros((0, n)) if A_ub is None else np.asarray(A_ub, float)
     b_ub = np.zeros(0) if b_ub is None else np.asarray(b_ub, float)
     A_eq = np.zeros((0, n)) if A_eq is None else np.asarray(A_eq, float)
     b_eq = np.zeros(0) if b_eq is None else np.asarray(b_eq, float)
     bnd = np.array([[-np.inf if lo is None else lo, np.inf if hi is None else hi] for lo, hi in bounds], float)
-    lb, ub = bnd.T.copy()
-    lhs = np.concatenate((-np.ones_like(b_ub) * np.inf, b_eq))
-    rhs = np.concatenate((b_ub, b_eq))
-    A = csc_array(np.vstack((A_ub, A_eq)))
-    for x in (lhs, rhs, lb, ub):
-        infs = np.isinf(x)
-        x[infs] = np.sign(x[infs]) * _h.kHighsInf
-    lp = _h.HighsLp()
-    lp.num_col_, lp.num_row_ = n, len(rhs)
-    lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = n, len(rhs)
-    lp.a_matrix_.format_ = _h.MatrixFormat.kColwise
-    lp.col_cost_, lp.col_lower_, lp.col_upper_ = np.asarray(c, float), lb, ub
-    lp.row_lower_, lp.row_upper_ = lhs, rhs
-    lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
-    highs = _h._Highs()
-    if highs.passOptions(_highs_options()) == _h.HighsStatus.kError:  # pragma: no cover
-        return None
-    if highs.passModel(lp) == _h.HighsStatus.kError or highs.run() == _h.HighsStatus.kError:  # pragma: no cover
-        return None
-    if highs.getModelStatus() != _h.HighsModelStatus.kOptimal:
-        return None
-    sol = highs.getSolution()
-    x = np.array(sol.col_value)
-    fun = highs.getInfo().objective_function_value
-    slack = rhs - sol.row_value
-    status, _ = _check_result(x, fun, 0, np.array(slack[: len(b_ub)]), np.array(slack[len(b_ub):]), bnd, 1e-9,
-                              "", None)
-    return (x, fun) if status == 0 else None
+    lp = LP(np.asarray(c, float), np.vstack((A_ub, A_eq)), np.concatenate((np.full(len(b_ub), -np.inf), b_eq)),
+            np.concatenate((b_ub, b_eq)), bnd[:, 0].copy(), bnd[:, 1].copy())
+    res = solve_lp(lp)
+    return (res.x, res.objective) if res.status == "optimal" else None
 
 
 def _feasible(G, c, signs, bound, scale):

@@ -15,7 +15,7 @@ Unknown forces ``f`` (conventions, "Statics"):
 Confining walls press with the prescribed ``sigma_xx`` times the contact length.
 
 :func:`statics_system` assembles the balance once for numbers or CasADi
-expressions; :func:`realize` solves the linear feasibility problem with cvxpy and,
+expressions; :func:`realize` solves the linear feasibility problem (:mod:`sbopt.lp`) and,
 where forces are not unique, returns the balanced forces of least dissipation
 (equivalently, least ``sigma_yy``: the energy balance makes the two the same).
 """
@@ -24,42 +24,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import cvxpy as cp
 import numpy as np
 
 from sbopt.configuration import Topology
 from sbopt.linear import LinearSystem
+from sbopt.lp import LP
+from sbopt.lp import solve as solve_lp
 from sbopt.scene import COMPRESSING_WALLS
 
-__all__ = ["ForceLayout", "statics_system", "StaticSolution", "realize", "is_determinate", "least_violation",
-           "LP_SOLVER"]
-
-def _silence_highs_banner() -> None:
-    """HiGHS prints a copyright banner on stdout when its first instance is made; make it
-    once with stdout pointed at /dev/null, so that the JSON the CLI prints stays clean."""
-    import os
-    import sys
-
-    try:
-        import highspy
-    except ImportError:  # pragma: no cover
-        return
-    sys.stdout.flush()
-    saved = os.dup(1)
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        highspy.Highs()
-    finally:
-        os.dup2(saved, 1)
-        os.close(devnull)
-        os.close(saved)
-
-
-_silence_highs_banner()
-
-#: cvxpy solver for the realizability LP (HiGHS: exact simplex/IPM answers for small LPs, fast).
-LP_SOLVER = "HIGHS"
+__all__ = ["ForceLayout", "statics_system", "StaticSolution", "realize", "is_determinate", "least_violation"]
 
 
 @dataclass(frozen=True)
@@ -169,100 +142,28 @@ class StaticSolution:
     determinate: bool | None
 
 
-def _cone_constraints(f, layout: ForceLayout, force_scale: float = 1.0):
-    """Signs and friction cones for unknowns ``f`` in units of ``force_scale`` (a cone's constant
-    part, the friction a lateral wall's given normal force allows, is a force and is scaled too)."""
-    cons = []
-    if layout.nonnegative:
-        cons.append(f[list(layout.nonnegative)] >= 0)
-    for jt, jn, coef, const in layout.cones:
-        bound = float(const) / force_scale + (float(coef) * f[jn] if jn >= 0 else 0.0)
-        cons += [f[jt] <= bound, -f[jt] <= bound]
-    return cons
-
-
-def _solve(prob) -> None:
-    """HiGHS, then Clarabel. HiGHS can end with status UNKNOWN on a badly scaled LP, which cvxpy
-    reports as ``ValueError: Cannot unpack invalid solution`` (not a ``SolverError``); that must not
-    escape as an unexplained crash of a whole ranking, nor be read as "not realizable". If both
-    solvers fail, a RuntimeError says so (the NLP driver then counts the family as failed)."""
-    errors = []
-    for solver in (LP_SOLVER, "CLARABEL"):
-        try:
-            prob.solve(solver=solver)
-            return
-        except (cp.error.SolverError, ValueError) as exc:
-            errors.append(f"{solver}: {str(exc).splitlines()[0][:120]}")
-    raise RuntimeError("statics LP: no solver gave an answer (" + "; ".join(errors) + ")")
-
-
-def _highs_data(A: np.ndarray, b: np.ndarray, layout: ForceLayout, force_scale: float = 1.0):
-    """The realizability LP exactly as cvxpy hands it to HiGHS (``cvxpy.reductions.solvers.
-    conic_solvers.highs_conif``): cost ``c``; rows ``A f = b`` first, then ``-f_i <= 0`` for the
-    nonnegative forces, then ``f_T - coef f_N <= const`` and ``-f_T - coef f_N <= const`` per cone, in
-    the order of :func:`_cone_constraints`; all columns free. A test compares it with cvxpy's
-    ``get_problem_data`` entry by entry, so HiGHS sees the same model either way."""
-    import scipy.sparse as sp
-
+def _lp(A: np.ndarray, b: np.ndarray, layout: ForceLayout, force_scale: float) -> LP:
+    """The realizability LP in units of ``force_scale``: rows ``A f = b``, then per friction cone
+    ``f_T - coef f_N <= const`` and ``-f_T - coef f_N <= const`` (a cone's constant part, the friction a
+    lateral wall's given normal force allows, is a force and is scaled too); ``N >= 0`` as column
+    bounds; cost: the compressing-wall forces (least ``sigma_yy``)."""
     n = layout.size
-    rows, cols, vals, ub = [], [], [], []
-    r = 0
-    for i in layout.nonnegative:
-        rows.append(r), cols.append(i), vals.append(-1.0), ub.append(0.0)
-        r += 1
+    rows, up = [], []
     for jt, jn, coef, const in layout.cones:
         for sg in (1.0, -1.0):
-            rows.append(r), cols.append(jt), vals.append(sg)
+            row = np.zeros(n)
+            row[jt] = sg
             if jn >= 0:
-                rows.append(r), cols.append(jn), vals.append(-float(coef))
-            ub.append(float(const) / force_scale)
-            r += 1
-    G = sp.csc_matrix((vals, (rows, cols)), shape=(r, n))
-    M = sp.vstack([sp.csc_matrix(A), G]).tocsc()
-    M.eliminate_zeros()
-    M.sort_indices()
+                row[jn] -= float(coef)
+            rows.append(row)
+            up.append(float(const) / force_scale)
+    M = np.vstack([A] + rows) if rows else A
     c = np.zeros(n)
     c[layout.n_segments : layout.n_segments + len(layout.comp)] = 1.0
-    return c, M, np.concatenate([b, np.asarray(ub, float)]), len(b)
-
-
-def _highs_direct(A: np.ndarray, b: np.ndarray, layout: ForceLayout, force_scale: float = 1.0):
-    """Solve the realizability LP with highspy on :func:`_highs_data`, as cvxpy would (same model,
-    default options, console log off) but without cvxpy's canonicalisation. Returns ``(status, x,
-    objective)`` with status ``"optimal"`` or ``"infeasible"``, or None for any other outcome
-    (the caller then takes the cvxpy route, with its Clarabel fallback)."""
-    import highspy as hp
-
-    c, M, u, n_eq = _highs_data(A, b, layout, force_scale)
-    inf = hp.kHighsInf
-    model = hp.HighsModel()
-    lp = model.lp_
-    lp.num_col_, lp.num_row_ = M.shape[1], M.shape[0]
-    lp.offset_ = 0
-    lp.col_cost_ = c
-    lp.row_lower_ = np.concatenate([u[:n_eq], -inf * np.ones(M.shape[0] - n_eq)])
-    lp.row_upper_ = u
-    lp.a_matrix_.format_ = hp.MatrixFormat.kColwise
-    lp.a_matrix_.start_ = M.indptr
-    lp.a_matrix_.index_ = M.indices
-    lp.a_matrix_.value_ = M.data
-    lp.col_lower_ = np.full(M.shape[1], -inf)
-    lp.col_upper_ = np.full(M.shape[1], inf)
-    solver = hp.Highs()
-    solver.setOptionValue("log_to_console", False)
-    solver.passModel(model)
-    try:
-        solver.run()
-    except ValueError:  # pragma: no cover - cvxpy turns this into a SolverError
-        return None
-    status = solver.getModelStatus().name
-    if status == "kOptimal":
-        x = np.array(solver.getSolution().col_value)
-        # cvxpy's problem value is its objective evaluated at the solution: sum_c N_c
-        return "optimal", x, float(np.sum(x[layout.n_segments : layout.n_segments + len(layout.comp)]))
-    if status == "kInfeasible":
-        return "infeasible", None, None
-    return None
+    lower = np.full(n, -np.inf)
+    lower[list(layout.nonnegative)] = 0.0
+    return LP(c, M, np.concatenate([b, np.full(len(up), -np.inf)]), np.concatenate([b, up]), lower,
+              np.full(n, np.inf))
 
 
 def is_determinate(system: LinearSystem, layout: ForceLayout) -> bool:
@@ -289,34 +190,35 @@ def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: 
     b = np.asarray(system.rhs, float) / force_scale
     n = layout.size
     determinate = (bool(np.linalg.matrix_rank(A) == n) if n else True) if determinacy else None
-    direct = _highs_direct(A, b, layout, force_scale) if n else None
-    if direct is not None:
-        status, x, value = direct
-    else:
-        f = cp.Variable(n)
-        cons = _cone_constraints(f, layout, force_scale)
-        comp = [layout.n_segments + i for i in range(len(layout.comp))]
-        obj = cp.sum(f[comp]) if comp else cp.Constant(0.0)
-        prob = cp.Problem(cp.Minimize(obj), cons + [A @ f == b])
-        _solve(prob)
-        status = prob.status
-        x = np.asarray(f.value, float) if prob.status == cp.OPTIMAL and f.value is not None else None
-        value = prob.value
-    if status == cp.OPTIMAL and x is not None:
+    res = solve_lp(_lp(A, b, layout, force_scale)) if n else None
+    if res is not None and res.status == "error":
+        raise RuntimeError(f"statics LP: no solver gave an answer ({res.message})")
+    status = "optimal" if n == 0 else res.status
+    x = np.zeros(0) if n == 0 else res.x
+    if status == "optimal" and x is not None:
         viol = float(np.max(np.abs(A @ x - b))) if len(b) else 0.0
         nn = list(layout.nonnegative)
         if viol <= tol and (not nn or x[nn].min() >= -tol):
             if nn:
                 x[nn] = np.maximum(x[nn], 0.0)
-            return StaticSolution(True, x * force_scale, float(value) * force_scale, 0.0, status, determinate)
+            value = float(np.sum(x[layout.n_segments : layout.n_segments + len(layout.comp)]))
+            return StaticSolution(True, x * force_scale, value * force_scale, 0.0, status, determinate)
     if not violation:
         return StaticSolution(False, None, None, float("nan"), status, determinate)
     return StaticSolution(False, None, None, least_violation(A, b, layout, force_scale), status, determinate)
 
 
 def least_violation(A: np.ndarray, b: np.ndarray, layout: ForceLayout, force_scale: float = 1.0) -> float:
-    """``min ||A g - b||_1`` under the sign and cone conditions (``A``, ``b`` scaled as in :func:`realize`)."""
-    g = cp.Variable(layout.size)
-    prob2 = cp.Problem(cp.Minimize(cp.norm1(A @ g - b)), _cone_constraints(g, layout, force_scale))
-    _solve(prob2)
-    return float(prob2.value) if prob2.value is not None else float("inf")
+    """``min ||A g - b||_1`` under the sign and cone conditions (``A``, ``b`` scaled as in :func:`realize`):
+    the LP of :func:`_lp` with the balance rows relaxed by residuals ``-r <= A g - b <= r``."""
+    base = _lp(A, b, layout, force_scale)
+    m, n = A.shape
+    k = len(base.row_lower) - m  # cone rows
+    I = np.eye(m)
+    M = np.block([[A, -I], [A, I], [base.A[m:], np.zeros((k, m))]])
+    lp = LP(np.concatenate([np.zeros(n), np.ones(m)]), M,
+            np.concatenate([np.full(m, -np.inf), b, base.row_lower[m:]]),
+            np.concatenate([b, np.full(m, np.inf), base.row_upper[m:]]),
+            np.concatenate([base.col_lower, np.zeros(m)]), np.concatenate([base.col_upper, np.full(m, np.inf)]))
+    res = solve_lp(lp)
+    return float(res.objective) if res.status == "optimal" else float("inf")

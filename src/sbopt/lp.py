@@ -1,0 +1,225 @@
+"""Every small LP of sbopt through one door: HiGHS by its public API, cvxpy with Clarabel as the fallback.
+
+An LP is plain data (:class:`LP`): ``min c x`` subject to ``row_lower <= A x <= row_upper`` and
+``col_lower <= x <= col_upper`` (infinite bounds allowed). :func:`solve` hands it to the first
+backend of ``backends`` that answers and checks the answer itself: a point the backend calls
+optimal must satisfy the rows and bounds to ``feas_tol`` (relative to the data), else the next
+backend is asked. Backends declare what they can do (:data:`BACKENDS`), as linopy's do.
+
+* ``"highs"``: ``highspy.Highs`` (dual simplex, presolve on, no console output). Fast: tens of
+  microseconds per small LP, which is what the slip-sign enumeration and the statics need.
+* ``"clarabel"``: the same LP as a cvxpy problem solved by Clarabel (an interior-point method).
+  cvxpy is imported only when this backend is used, so a ranking that never needs it does not
+  pay for its import.
+
+Statuses are ``"optimal"``, ``"infeasible"``, ``"unbounded"`` (a result, not an error) or
+``"error"`` when no backend gave a usable answer (the ``message`` says why).
+
+Examples
+--------
+>>> import numpy as np
+>>> lp = LP(c=np.array([1.0, 1.0]), A=np.array([[1.0, 2.0]]), row_lower=np.array([2.0]),
+...         row_upper=np.array([np.inf]), col_lower=np.zeros(2), col_upper=np.full(2, np.inf))
+>>> r = solve(lp)
+>>> r.status, [round(float(v), 9) for v in r.x], round(r.objective, 9)
+('optimal', [0.0, 1.0], 1.0)
+>>> solve(lp, backends=("clarabel",)).status
+'optimal'
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["LP", "LPResult", "Backend", "BACKENDS", "solve", "DEFAULT_BACKENDS"]
+
+
+@dataclass(frozen=True, eq=False)
+class LP:
+    """``min c x`` s.t. ``row_lower <= A x <= row_upper``, ``col_lower <= x <= col_upper``."""
+
+    c: np.ndarray
+    A: np.ndarray
+    row_lower: np.ndarray
+    row_upper: np.ndarray
+    col_lower: np.ndarray
+    col_upper: np.ndarray
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return int(len(self.row_lower)), int(len(self.c))
+
+    def violation(self, x: np.ndarray) -> float:
+        """Largest violation of a row or a bound at ``x`` (0 when feasible)."""
+        r = self.A @ x if self.A.size else np.zeros(0)
+        parts = [np.zeros(1), self.row_lower - r, r - self.row_upper, self.col_lower - x, x - self.col_upper]
+        return float(np.max(np.concatenate([np.nan_to_num(p, nan=0.0, neginf=0.0) for p in parts])))
+
+    def to_npz_dict(self) -> dict:
+        """Plain arrays (to store reference LPs as data: ``np.savez(path, **lp.to_npz_dict())``)."""
+        return {k: np.asarray(getattr(self, k), float) for k in ("c", "A", "row_lower", "row_upper",
+                                                                   "col_lower", "col_upper")}
+
+    @classmethod
+    def from_npz(cls, data) -> "LP":
+        return cls(**{k: np.asarray(data[k], float) for k in ("c", "A", "row_lower", "row_upper",
+                                                               "col_lower", "col_upper")})
+
+
+@dataclass(frozen=True, eq=False)
+class LPResult:
+    status: str
+    x: np.ndarray | None = field(default=None, repr=False)
+    objective: float | None = None
+    backend: str = ""
+    message: str = ""
+
+
+@dataclass(frozen=True)
+class Backend:
+    """A solver backend and what it can do."""
+
+    name: str
+    method: str
+    exact_vertices: bool  # returns a basic (vertex) solution
+    detects_infeasibility: bool
+    feas_tol: float  # the accuracy its optimal points reach (relative)
+
+
+BACKENDS = {
+    "highs": Backend("highs", "simplex (HiGHS, public highspy API)", True, True, 1e-9),
+    "clarabel": Backend("clarabel", "interior point (Clarabel through cvxpy)", False, True, 1e-7),
+}
+DEFAULT_BACKENDS = ("highs", "clarabel")
+
+_HIGHS_READY = False
+
+
+def _silence_banner() -> None:
+    """HiGHS prints a copyright banner on stdout when its first instance is made; make that one
+    with stdout pointed at /dev/null, so that the JSON the CLI prints stays clean."""
+    global _HIGHS_READY
+    if _HIGHS_READY:
+        return
+    import highspy
+
+    sys.stdout.flush()
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        highspy.Highs()
+    finally:
+        os.dup2(saved, 1)
+        os.close(devnull)
+        os.close(saved)
+    _HIGHS_READY = True
+
+
+def _highs(lp: LP) -> LPResult:
+    import highspy as hp
+
+    _silence_banner()
+    m, n = lp.shape
+    inf = hp.kHighsInf
+
+    def fin(a):
+        a = np.array(a, float)
+        a[np.isposinf(a)] = inf
+        a[np.isneginf(a)] = -inf
+        return a
+
+    h = hp.Highs()
+    h.setOptionValue("output_flag", False)
+    h.setOptionValue("log_to_console", False)
+    model = hp.HighsLp()
+    model.num_col_, model.num_row_ = n, m
+    model.col_cost_ = np.asarray(lp.c, float)
+    model.col_lower_, model.col_upper_ = fin(lp.col_lower), fin(lp.col_upper)
+    model.row_lower_, model.row_upper_ = fin(lp.row_lower), fin(lp.row_upper)
+    A = np.asarray(lp.A, float).reshape(m, n)
+    nz = A.T != 0.0  # column-wise storage
+    counts = nz.sum(axis=1)
+    model.a_matrix_.format_ = hp.MatrixFormat.kColwise
+    model.a_matrix_.start_ = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+    model.a_matrix_.index_ = np.nonzero(nz)[1].astype(np.int32)
+    model.a_matrix_.value_ = A.T[nz]
+    if h.passModel(model) == hp.HighsStatus.kError:
+        return LPResult("error", backend="highs", message="HiGHS refused the model")
+    try:
+        h.run()
+    except (ValueError, RuntimeError) as exc:  # pragma: no cover - defensive
+        return LPResult("error", backend="highs", message=f"HiGHS: {exc}")
+    st = h.getModelStatus()
+    if st == hp.HighsModelStatus.kOptimal:
+        x = np.array(h.getSolution().col_value, float)
+        return LPResult("optimal", x, float(np.dot(lp.c, x)), "highs")
+    if st == hp.HighsModelStatus.kInfeasible:
+        return LPResult("infeasible", backend="highs")
+    if st == hp.HighsModelStatus.kUnbounded:
+        return LPResult("unbounded", backend="highs")
+    return LPResult("error", backend="highs", message=f"HiGHS ended with {h.modelStatusToString(st)}")
+
+
+def _clarabel(lp: LP) -> LPResult:
+    import cvxpy as cp
+
+    m, n = lp.shape
+    x = cp.Variable(n)
+    cons = []
+    A = np.asarray(lp.A, float).reshape(m, n)
+    eq = np.isfinite(lp.row_lower) & (lp.row_lower == lp.row_upper)
+    if eq.any():
+        cons.append(A[eq] @ x == lp.row_lower[eq])
+    for bound, sign in ((lp.row_lower, 1.0), (lp.row_upper, -1.0)):
+        rows = np.isfinite(bound) & ~eq
+        if rows.any():
+            cons.append(sign * (A[rows] @ x) >= sign * bound[rows])
+    for bound, sign in ((lp.col_lower, 1.0), (lp.col_upper, -1.0)):
+        cols = np.flatnonzero(np.isfinite(bound))
+        if len(cols):
+            cons.append(sign * x[cols] >= sign * bound[cols])
+    prob = cp.Problem(cp.Minimize(np.asarray(lp.c, float) @ x), cons)
+    try:
+        prob.solve(solver="CLARABEL")
+    except (cp.error.SolverError, ValueError) as exc:
+        return LPResult("error", backend="clarabel", message=f"Clarabel: {str(exc).splitlines()[0][:120]}")
+    if prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and x.value is not None:
+        xv = np.asarray(x.value, float)
+        return LPResult("optimal", xv, float(np.dot(lp.c, xv)), "clarabel")
+    if prob.status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+        return LPResult("infeasible", backend="clarabel")
+    if prob.status in (cp.UNBOUNDED, cp.UNBOUNDED_INACCURATE):
+        return LPResult("unbounded", backend="clarabel")
+    return LPResult("error", backend="clarabel", message=f"Clarabel ended with {prob.status}")
+
+
+_SOLVE = {"highs": _highs, "clarabel": _clarabel}
+
+
+def solve(lp: LP, backends: tuple[str, ...] = DEFAULT_BACKENDS, feas_tol: float = 1e-9) -> LPResult:
+    """Solve ``lp`` with the first backend that gives a usable answer (see the module docstring).
+
+    An ``"optimal"`` answer is accepted only if its point satisfies the LP to ``feas_tol`` (or the
+    backend's own accuracy, :attr:`Backend.feas_tol`, if larger) times ``max(1, |bounds|)``; an infeasible or unbounded verdict is accepted as it is. Unknown backend
+    names raise ``ValueError``.
+    """
+    for b in backends:
+        if b not in _SOLVE:
+            raise ValueError(f"unknown LP backend {b!r}; known: {sorted(_SOLVE)}")
+    finite = [np.abs(a[np.isfinite(a)]) for a in (lp.row_lower, lp.row_upper, lp.col_lower, lp.col_upper)]
+    scale = max([1.0] + [float(f.max()) for f in finite if f.size])
+    messages = []
+    for b in backends:
+        res = _SOLVE[b](lp)
+        if res.status == "optimal" and lp.violation(res.x) > max(feas_tol, BACKENDS[b].feas_tol) * scale:
+            messages.append(f"{b}: optimal point violates the LP by {lp.violation(res.x):.2e}")
+            continue
+        if res.status != "error":
+            return res
+        messages.append(res.message)
+    return LPResult("error", message="; ".join(messages))

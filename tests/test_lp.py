@@ -1,0 +1,85 @@
+"""The LP layer (:mod:`sbopt.lp`): reference LPs kept as data, replayed against every backend.
+
+The LPs in ``tests/data/reference_lps.npz`` are ones sbopt really solves (realizability LPs of
+slip-sign patterns, margin LPs of the enumeration; written by ``benchmarks/make_lp_store.py``).
+SECOND METHOD for every one: ``scipy.optimize.linprog(method="highs-ipm")``, an interior-point
+solve independent of both backends' code paths. Answers are compared to a tolerance, never bit
+for bit.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+from sbopt import lp as lpmod
+
+DATA = Path(__file__).parent / "data" / "reference_lps.npz"
+
+
+def _stored():
+    d = np.load(DATA)
+    return [lpmod.LP.from_npz({k: d[f"{i}_{k}"] for k in ("c", "A", "row_lower", "row_upper", "col_lower",
+                                                           "col_upper")}) for i in range(int(d["n"]))]
+
+
+def _linprog(lp):
+    m, n = lp.shape
+    ub_rows = np.isfinite(lp.row_upper) & (lp.row_lower != lp.row_upper)
+    lb_rows = np.isfinite(lp.row_lower) & (lp.row_lower != lp.row_upper)
+    eq = lp.row_lower == lp.row_upper
+    A_ub = np.vstack([lp.A[ub_rows], -lp.A[lb_rows]])
+    b_ub = np.concatenate([lp.row_upper[ub_rows], -lp.row_lower[lb_rows]])
+    bounds = [(None if np.isneginf(a) else a, None if np.isposinf(b) else b) for a, b in zip(lp.col_lower, lp.col_upper)]
+    return linprog(lp.c, A_ub=A_ub if len(b_ub) else None, b_ub=b_ub if len(b_ub) else None,
+                   A_eq=lp.A[eq] if eq.any() else None, b_eq=lp.row_lower[eq] if eq.any() else None,
+                   bounds=bounds, method="highs-ipm")
+
+
+@pytest.mark.parametrize("backend", sorted(lpmod.BACKENDS))
+def test_reference_lps_on_every_backend(backend):
+    lps = _stored()
+    assert len(lps) > 50
+    n_opt = n_inf = 0
+    for lp in lps:
+        ref = _linprog(lp)
+        res = lpmod.solve(lp, backends=(backend,))
+        if ref.status == 2:
+            assert res.status == "infeasible"
+            n_inf += 1
+        else:
+            assert ref.status == 0 and res.status == "optimal"
+            scale = max(1.0, abs(ref.fun))
+            assert abs(res.objective - ref.fun) <= 1e-6 * scale
+            assert lp.violation(res.x) <= lpmod.BACKENDS[backend].feas_tol * 10 * max(1.0, np.abs(lp.row_upper[np.isfinite(lp.row_upper)]).max(initial=1.0))
+            n_opt += 1
+    assert n_opt > 10 and n_inf > 5  # both outcomes are covered
+
+
+def test_an_optimal_point_that_violates_the_lp_is_not_accepted(monkeypatch):
+    """A backend whose 'optimal' point breaks a row is passed over for the next one (derivation: x = 0
+    violates x0 + 2 x1 >= 2 by 2)."""
+    lp = lpmod.LP(np.ones(2), np.array([[1.0, 2.0]]), np.array([2.0]), np.array([np.inf]), np.zeros(2),
+                  np.full(2, np.inf))
+    monkeypatch.setitem(lpmod._SOLVE, "highs", lambda lp: lpmod.LPResult("optimal", np.zeros(2), 0.0, "highs"))
+    res = lpmod.solve(lp)
+    assert res.backend == "clarabel" and abs(res.objective - 1.0) < 1e-7
+    bad = lpmod.solve(lp, backends=("highs",))
+    assert bad.status == "error" and "violates" in bad.message
+
+
+def test_unknown_backend_is_refused():
+    lp = lpmod.LP(np.ones(1), np.zeros((0, 1)), np.zeros(0), np.zeros(0), np.zeros(1), np.ones(1))
+    with pytest.raises(ValueError, match="unknown LP backend"):
+        lpmod.solve(lp, backends=("glpk",))
+
+
+def test_importing_the_evaluator_does_not_import_cvxpy():
+    """cvxpy is the fallback only (its import costs about a second); a subprocess shows what loads."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", "import sbopt.ranking, sys; print('cvxpy' in sys.modules)"],
+                         capture_output=True, text=True, check=True).stdout.strip()
+    assert out == "False"
