@@ -304,7 +304,7 @@ def breakdown(st: pstats.Stats) -> dict:
     """Cumulative seconds of the parts of a rank (they overlap where noted)."""
     want = {
         "NLP passes (FamilyNLP.solve: IPOPT)": ("sbopt/nlp/problem.py", "solve"),
-        "projection NLP": ("sbopt/nlp/optimize.py", "_project"),
+        "projection NLP": ("sbopt/nlp/method.py", "_project"),
         "evaluator (all calls)": ("sbopt/evaluate.py", "evaluate"),
         "  of which statics LPs (cvxpy + HiGHS)": ("sbopt/statics.py", "realize"),
         "  of which slip-sign patterns (scipy LPs)": ("sbopt/mechanisms.py", "sign_patterns"),

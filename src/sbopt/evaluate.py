@@ -66,6 +66,12 @@ class Evaluation:
     mechanisms_examined: int
     statically_determinate: bool | None
     notes: tuple[str, ...] = field(default=())
+    #: the reported mechanism's slip signs (-1, 0, +1; zero within the evaluator's tolerance) of the
+    #: band segments and the wall contacts, and where each unknown force sits: what the NLP driver
+    #: starts from, so that it never re-derives them with another tolerance (None: not admissible)
+    segment_signs: tuple[int, ...] | None = field(default=None, repr=False)
+    contact_signs: tuple[int, ...] | None = field(default=None, repr=False)
+    force_layout: object = field(default=None, repr=False, compare=False)
 
     def to_dict(self, config: Configuration | None = None) -> dict[str, Any]:
         """JSON-ready summary; with ``config``, per-domain and per-segment details."""
@@ -182,9 +188,12 @@ def evaluate(scene: Scene, config: Configuration, tol: float = 1e-9, max_mechani
         least_violation = min(
             least_violation_lp(system.matrix(), np.asarray(system.rhs, float) / fscale, layout, fscale)
             for system, layout in unrealized)
+        zero = vscale * tol * 10
         return Evaluation(True, False, kin.residual, kin.dof, velocities=v.reshape(-1, 2),
                           segment_slip=D @ v, contact_slip=W @ v, mechanisms_examined=len(patterns),
                           notes=tuple(notes + ["no balanced forces with N >= 0 inside the friction cones"]),
+                          segment_signs=tuple(int(x) for x in slip_signs(D @ v, zero)),
+                          contact_signs=tuple(int(x) for x in slip_signs(W @ v, zero)),
                           **{**blank, "violation": float(least_violation)})
     sol, v, layout, con_s, system = best
     determinate = is_determinate(system, layout)
@@ -217,4 +226,6 @@ def evaluate(scene: Scene, config: Configuration, tol: float = 1e-9, max_mechani
         stress_ratio_energy=1.0 + e, sigma_yy=sigma_yy, velocities=v.reshape(-1, 2), segment_slip=slip,
         segment_force=Nseg, contact_slip=wslip, contact_normal_force=Ncon, contact_friction=fric,
         mechanisms_examined=len(patterns), statically_determinate=determinate, notes=tuple(notes),
+        segment_signs=tuple(int(x) for x in slip_signs(slip, vscale * tol * 10)),
+        contact_signs=tuple(int(x) for x in con_s), force_layout=layout,
     )

@@ -71,5 +71,7 @@ def lattice(q: int, r: int, margin: float = CORNER_MARGIN) -> Family:
             out.append((1.0 - sum(th[q - 1 : q + r - 2]), margin, 1.0))
         return out
 
-    return Family(f"lattice {q}x{r}", "lattice", names, lower, upper, theta0, build, constraints, (("q", q), ("r", r)),
+    # the offset a slides every vertex along its segment: no slope depends on it
+    meta = (("q", q), ("r", r), ("slope_free", (len(names) - 1,)))
+    return Family(f"lattice {q}x{r}", "lattice", names, lower, upper, theta0, build, constraints, meta,
                   symmetries=lattice_symmetries(q, r))

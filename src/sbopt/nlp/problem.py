@@ -33,26 +33,11 @@ from sbopt.families.symmetry import Reduction
 from sbopt.geometry import geometry
 from sbopt.kinematics import kinematic_system, slip_system, wall_slip_system
 from sbopt.scene import COMPRESSING_WALLS, Scene
+from sbopt.nlp.solver import IPOPT_OPTIONS, LBFGS, CompiledSolvers
 from sbopt.statics import statics_system
 
-__all__ = ["Mechanism", "FamilyNLP", "IPOPT_OPTIONS", "scene_parameters", "independent_rows", "reduced_parameters",
-           "reduced_bounds"]
-
-IPOPT_OPTIONS = {
-    "ipopt.print_level": 0,
-    "ipopt.sb": "yes",
-    "print_time": False,
-    "ipopt.tol": 1e-12,
-    "ipopt.constr_viol_tol": 1e-12,
-    "ipopt.max_iter": 1000,
-    "show_eval_warnings": False,
-}
-
-#: The NLP's first pass uses a quasi-Newton Hessian (robust on these degenerate problems: flat
-#: directions such as a lattice's offset, statically indeterminate forces); a pass that does
-#: not converge fully is polished with the exact Hessian, warm-started (see ``FamilyNLP.solve``).
-LBFGS = {"ipopt.hessian_approximation": "limited-memory"}
-
+__all__ = ["Mechanism", "FamilyNLP", "IPOPT_OPTIONS", "LBFGS", "scene_parameters", "independent_rows",
+           "reduced_parameters", "reduced_bounds"]
 
 @dataclass(frozen=True)
 class Mechanism:
@@ -219,12 +204,8 @@ class FamilyNLP:
         ubx[self.index["theta"]] = th_upper
         lbx[n0 : n0 + K + Cc] = 0.0
         self.lbx, self.ubx = lbx, ubx
-        opts = dict(IPOPT_OPTIONS)
-        opts.update(options or {})
-        self._problem = {"x": x, "p": p, "f": (sigma_yy / sxx - 1.0) if objective == "stress" else e, "g": G}
-        self._opts = opts
-        self.solver = ca.nlpsol("sbopt_" + family.kind, "ipopt", self._problem, {**LBFGS, **opts})
-        self._variants: dict = {}  # solvers compiled on demand: exact Hessian, warm polish, capped
+        self.solvers = CompiledSolvers({"x": x, "p": p, "f": (sigma_yy / sxx - 1.0) if objective == "stress" else e,
+                                        "g": G}, family.kind, options)
         self._aux = ca.Function("aux", [x, p], [e, sigma_yy, dv, w, ca.vertcat(*[ca.atan2(ca.fabs(t[1]), ca.fabs(t[0])) for t in geo.tangents])])
 
     def theta_of(self, x: np.ndarray) -> np.ndarray:
@@ -235,37 +216,11 @@ class FamilyNLP:
 
     def solve(self, scene: Scene, x0: np.ndarray, rounds: int = 3, polish: bool = True,
               max_iter: int | None = None) -> dict:
-        """Solve from ``x0``; up to ``rounds`` passes (quasi-Newton, exact Hessian, ...) until IPOPT
-        reports full convergence. ``max_iter`` caps the iterations of each pass (a solver compiled
-        with that cap, cached; default: the options' ``ipopt.max_iter``)."""
+        """Solve from ``x0`` with the compiled solvers (:meth:`CompiledSolvers.solve`) and report the
+        point, ``e``, ``sigma_yy``, slips, angles, IPOPT's status and the largest violation of any
+        constraint, the dropped dependent equalities included."""
         p = scene_parameters(scene)
-        x = np.clip(np.asarray(x0, float), self.lbx, self.ubx)
-        import time
-
-        iters, t0 = 0, time.perf_counter()
-        lam = {}
-        for k in range(rounds):
-            if max_iter is None:
-                solver = self.solver if k % 2 == 0 else self._exact_solver()
-            else:
-                solver = self._capped_solver(int(max_iter), exact=k % 2 == 1)
-            sol = solver(x0=x, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg, **lam)
-            stats = solver.stats()
-            iters += int(stats.get("iter_count", 0))
-            x = np.asarray(sol["x"]).ravel()
-            lam = {"lam_x0": sol["lam_x"], "lam_g0": sol["lam_g"]}
-            if stats.get("return_status") == "Solve_Succeeded":
-                break
-        if polish and stats.get("return_status") == "Solve_Succeeded" and k % 2 == 0:
-            # Newton polish with the exact Hessian from the converged point: flat minima (a
-            # lattice's cell heights) are resolved to the angle accuracy the tests ask for
-            sol2 = self._exact_solver(warm=True)(x0=x, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg,
-                                                 ubg=self.ubg, **lam)
-            st2 = self._exact_solver(warm=True).stats()
-            iters += int(st2.get("iter_count", 0))
-            if st2.get("return_status") == "Solve_Succeeded":
-                x = np.asarray(sol2["x"]).ravel()
-        stats = dict(stats, iter_count=iters, t_wall_total=time.perf_counter() - t0, rounds=k + 1)
+        x, stats = self.solvers.solve(x0, p, self.lbx, self.ubx, self.lbg, self.ubg, rounds, polish, max_iter)
         e, syy, dv, w, ang = (np.asarray(a).ravel() for a in self._aux(x, p))
         gval = np.asarray(self._g_all(x, p)).ravel()
         viol = float(np.max(np.concatenate([[0.0], self._lbg_all - gval, gval - self._ubg_all])))
@@ -275,22 +230,3 @@ class FamilyNLP:
             "iterations": int(stats.get("iter_count", -1)), "time": float(stats.get("t_wall_total", np.nan)),
             "violation": viol, "rounds": stats["rounds"],
         }
-
-    def _capped_solver(self, max_iter: int, exact: bool):
-        key = ("capped", max_iter, exact)
-        if key not in self._variants:
-            opts = {**self._opts, "ipopt.max_iter": max_iter}
-            if not exact:
-                opts.update(LBFGS)
-            self._variants[key] = ca.nlpsol(f"sbopt_capped_{self.family.kind}", "ipopt", self._problem, opts)
-        return self._variants[key]
-
-    def _exact_solver(self, warm: bool = False):
-        key = ("exact", warm)
-        if key not in self._variants:
-            opts = dict(self._opts)
-            if warm:
-                opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-10,
-                             "ipopt.warm_start_bound_push": 1e-12, "ipopt.warm_start_mult_bound_push": 1e-12})
-            self._variants[key] = ca.nlpsol(f"sbopt_exact_{self.family.kind}_{int(warm)}", "ipopt", self._problem, opts)
-        return self._variants[key]

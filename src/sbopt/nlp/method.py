@@ -35,7 +35,7 @@ import numpy as np
 from sbopt.arrangement import ConfigurationError
 from sbopt.configuration import Configuration
 from sbopt.errors import InputError
-from sbopt.evaluate import Evaluation, evaluate, slip_signs
+from sbopt.evaluate import Evaluation, evaluate
 from sbopt.families.base import Family
 from sbopt.families.symmetry import Reduction
 from sbopt.families.symmetry import reduction as symmetry_reduction
@@ -50,10 +50,6 @@ SYMMETRY_MODES = ("auto", "require", "off")
 
 #: IPOPT iterations (one pass) for a start whose mechanism is not realizable (see ``_solve_from``).
 UNREALIZABLE_START_ITER = 200
-
-
-def _signs(x: np.ndarray, tol: float) -> tuple[int, ...]:
-    return tuple(int(s) for s in slip_signs(x, tol))
 
 
 def _merge_segments(bands, tol):
@@ -250,17 +246,18 @@ class FamilySolver:
 
     def _start(self, scene: Scene, reference: Configuration, ev: Evaluation, theta: np.ndarray,
                red: Reduction | None) -> tuple[Mechanism, np.ndarray, list]:
-        """The mechanism the evaluation chose (its slip signs) and the NLP start vector from it."""
-        box = scene.box
-        vtol = 1e-9 * scene.loading.strain_rate * box.size
-        mech = Mechanism(_signs(ev.segment_slip, vtol),
-                         _signs(ev.contact_slip, vtol) if scene.walls.frictional else (0,) * len(reference.contacts),
-                         scene.walls.frictional)
-        from sbopt.statics import statics_system
+        """The mechanism the evaluation chose (its slip signs, as the evaluator classified them) and the
+        NLP start vector from it."""
+        frictional = scene.walls.frictional
+        mech = Mechanism(tuple(ev.segment_signs),
+                         tuple(ev.contact_signs) if frictional else (0,) * len(reference.contacts), frictional)
+        lay = ev.force_layout
+        if lay is None:  # not realizable: the evaluator has no force layout; the statics gives it
+            from sbopt.statics import statics_system
 
-        _, lay = statics_system(reference.topology, reference.normals, reference.tangents,
-                                reference.contact_lengths, mech.segment_signs, mech.contact_signs,
-                                scene.mu, scene.wall_friction, scene.sigma_xx, mech.frictional)
+            _, lay = statics_system(reference.topology, reference.normals, reference.tangents,
+                                    reference.contact_lengths, mech.segment_signs, mech.contact_signs,
+                                    scene.mu, scene.wall_friction, scene.sigma_xx, mech.frictional)
         start = theta if red is None else red.restrict(theta)
         n_th, n_v = len(start), 2 * len(reference.domains)
         x0 = np.zeros(n_th + n_v + lay.size)

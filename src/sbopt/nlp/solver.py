@@ -1,0 +1,92 @@
+"""The solver choice of the NLP: IPOPT's options and the compiled solvers of one problem.
+
+The problem (:mod:`sbopt.nlp.problem`) says what is minimised; the method
+(:mod:`sbopt.nlp.method`) says from where and in how many passes; this module says with what:
+IPOPT through CasADi, a quasi-Newton first pass and an exact-Hessian polish. A problem is
+compiled once and the compiled solvers serve every scene of a sweep (the scene enters as the
+parameter vector ``p``, as cvxpy's ``Parameter`` does).
+"""
+
+from __future__ import annotations
+
+import time
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["IPOPT_OPTIONS", "LBFGS", "CompiledSolvers"]
+
+IPOPT_OPTIONS = {
+    "ipopt.print_level": 0,
+    "ipopt.sb": "yes",
+    "print_time": False,
+    "ipopt.tol": 1e-12,
+    "ipopt.constr_viol_tol": 1e-12,
+    "ipopt.max_iter": 1000,
+    "show_eval_warnings": False,
+}
+
+#: The NLP's first pass uses a quasi-Newton Hessian (robust on these degenerate problems: flat
+#: directions such as a lattice's offset, statically indeterminate forces); a pass that does
+#: not converge fully is polished with the exact Hessian, warm-started (see :meth:`CompiledSolvers.solve`).
+LBFGS = {"ipopt.hessian_approximation": "limited-memory"}
+
+_WARM = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-10, "ipopt.warm_start_bound_push": 1e-12,
+         "ipopt.warm_start_mult_bound_push": 1e-12}
+
+
+class CompiledSolvers:
+    """IPOPT solvers of one problem ``{"x", "p", "f", "g"}`` (CasADi SX), compiled on demand and kept.
+
+    ``name`` labels the CasADi functions; ``options`` are added to :data:`IPOPT_OPTIONS`.
+    """
+
+    def __init__(self, problem: dict, name: str, options: dict | None = None):
+        self.problem = problem
+        self.name = name
+        self.options = {**IPOPT_OPTIONS, **(options or {})}
+        self._solvers: dict = {}
+
+    def get(self, exact: bool = False, warm: bool = False, max_iter: int | None = None):
+        """The solver with the exact Hessian or L-BFGS, warm-started or not, with an iteration cap."""
+        key = (exact, warm, max_iter)
+        if key not in self._solvers:
+            opts = dict(self.options)
+            if not exact:
+                opts.update(LBFGS)
+            if warm:
+                opts.update(_WARM)
+            if max_iter is not None:
+                opts["ipopt.max_iter"] = int(max_iter)
+            tag = f"{'exact' if exact else 'lbfgs'}{'_warm' if warm else ''}{'' if max_iter is None else max_iter}"
+            self._solvers[key] = ca.nlpsol(f"sbopt_{self.name}_{tag}", "ipopt", self.problem, opts)
+        return self._solvers[key]
+
+    def solve(self, x0, p, lbx, ubx, lbg, ubg, rounds: int = 3, polish: bool = True,
+              max_iter: int | None = None) -> tuple[np.ndarray, dict]:
+        """Up to ``rounds`` passes (quasi-Newton, exact Hessian, ...) until IPOPT reports full
+        convergence, then (``polish``) a warm exact-Hessian Newton polish from the converged point
+        (flat minima such as a lattice's cell heights are resolved to the angle accuracy the tests ask
+        for). ``max_iter`` caps each pass (not the polish). Returns the point and IPOPT's statistics."""
+        x = np.clip(np.asarray(x0, float), lbx, ubx)
+        iters, t0 = 0, time.perf_counter()
+        lam: dict = {}
+        stats: dict = {}
+        k = 0
+        for k in range(rounds):
+            solver = self.get(exact=k % 2 == 1, max_iter=max_iter)
+            sol = solver(x0=x, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **lam)
+            stats = solver.stats()
+            iters += int(stats.get("iter_count", 0))
+            x = np.asarray(sol["x"]).ravel()
+            lam = {"lam_x0": sol["lam_x"], "lam_g0": sol["lam_g"]}
+            if stats.get("return_status") == "Solve_Succeeded":
+                break
+        if polish and stats.get("return_status") == "Solve_Succeeded" and k % 2 == 0:
+            solver = self.get(exact=True, warm=True)
+            sol2 = solver(x0=x, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **lam)
+            st2 = solver.stats()
+            iters += int(st2.get("iter_count", 0))
+            if st2.get("return_status") == "Solve_Succeeded":
+                x = np.asarray(sol2["x"]).ravel()
+        return x, dict(stats, iter_count=iters, t_wall_total=time.perf_counter() - t0, rounds=k + 1)
