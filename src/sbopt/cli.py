@@ -109,13 +109,25 @@ def _scene_from_args(args):
 
 def cmd_rank(args) -> dict:
     from sbopt.ranking import rank
+    from sbopt.search.generate import MAX_CELLS, MAX_REFLECTIONS, check_size
 
-    for name in ("max_cells", "max_reflections", "top"):
+    for name in ("max_cells", "max_reflections", "top", "workers", "retries"):
         v = getattr(args, name)
-        if v is not None and v < (1 if name == "top" else 0):
-            raise InputError(f"--{name.replace('_', '-')} must be >= {1 if name == 'top' else 0}, got {v}")
+        low = 1 if name in ("top", "workers") else 0
+        if v is not None and v < low:
+            raise InputError(f"--{name.replace('_', '-')} must be >= {low}, got {v}")
+    if args.max_cells > MAX_CELLS:
+        raise InputError(f"--max-cells must be <= {MAX_CELLS}, got {args.max_cells}")
+    if args.max_reflections > MAX_REFLECTIONS:
+        raise InputError(f"--max-reflections must be <= {MAX_REFLECTIONS}, got {args.max_reflections}")
+    check_size(args.max_cells, args.max_reflections)
+    if args.no_cache:
+        from sbopt.nlp import cache
+
+        cache.disable()
     r = rank(_scene_from_args(args), max_cells=args.max_cells, max_reflections=args.max_reflections,
-             progress=sys.stderr.isatty())
+             progress=sys.stderr.isatty() and not args.no_progress, workers=args.workers, retries=args.retries,
+             seed=args.seed)
     return r.to_dict(top=args.top)
 
 
@@ -167,8 +179,15 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--mu", type=_finite("--mu"), required=True)
     r.add_argument("--wall-friction", type=_finite("--wall-friction"), default=0.0)
     r.add_argument("--max-cells", type=int, default=4, help="lattices q x r with q, r <= N (default 4)")
-    r.add_argument("--max-reflections", type=int, default=3, help="reflecting paths up to K vertices (default 3)")
+    r.add_argument("--max-reflections", type=int, default=3,
+                   help="reflecting paths with up to K reflections, i.e. vertices on walls (default 3)")
     r.add_argument("--top", type=int, default=None, help="print only the best N configurations")
+    r.add_argument("--workers", type=int, default=None, help="processes (default: all cores; 1: serial)")
+    r.add_argument("--retries", type=int, default=2,
+                   help="further seeded starts for a family whose NLP fails (default 2)")
+    r.add_argument("--seed", type=int, default=0, help="seed of those starts (default 0)")
+    r.add_argument("--no-cache", action="store_true", help="neither read nor write the compiled-NLP cache")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     r.set_defaults(func=cmd_rank)
 
     c = sub.add_parser("catalogue", help="a sweep of rankings over aspect ratios (and mu, mu_w): JSON, CSV, figures")

@@ -4,7 +4,8 @@ Classes: results are sorted by ``e``; a result joins the current class when its 
 within ``atol + rtol * |e_first|`` of the class's first (lowest) member, so that a class
 never drifts. Defaults ``rtol = 1e-7``, ``atol = 1e-10``: the NLP reaches ``e`` to about
 1e-10 and distinct patterns of the paper differ by far more (documented in
-``docs/ranking.md``). Only realizable results are ranked; the others are counted.
+``docs/ranking.md``). Only realizable results are ranked; every other family is accounted for
+in ``Ranking.outcomes`` with its verdict and reason (:mod:`sbopt.search.run`).
 
 Examples
 --------
@@ -29,26 +30,17 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
-from sbopt.errors import InputError
-from sbopt.families import Family, diagonal, lattice, mirrored, reflecting_paths, x_pattern
+from sbopt.families import Family, lattice
 from sbopt.families.spec import family_spec
-from sbopt.nlp import FamilySolver, OptimizationResult
+from sbopt.nlp import OptimizationResult
+from sbopt.search.generate import generate_families
+from sbopt.search.run import DEFAULT_RETRIES, VERDICTS, Outcome, solve_families
 from sbopt.scene import Scene
 
 __all__ = ["RankedConfiguration", "OptimumClass", "Ranking", "generate_families", "rank", "group_classes",
-           "flat_parameters", "lattice_gap", "RTOL", "ATOL"]
+           "flat_parameters", "lattice_gap", "RTOL", "ATOL", "Outcome"]
 
 RTOL, ATOL = 1e-7, 1e-10
-
-_SOLVERS: dict[str, FamilySolver] = {}  # process-local cache: one compiled solver per family
-
-
-def _solver(family: Family) -> FamilySolver:
-    if family.name not in _SOLVERS:
-        # the ranking drops unsuccessful NLP results unread (``_solve_all``): no evaluator run at
-        # their theta* (successful results are still checked there)
-        _SOLVERS[family.name] = FamilySolver(family, check_failed=False)
-    return _SOLVERS[family.name]
 
 
 @dataclass(frozen=True)
@@ -98,44 +90,46 @@ class OptimumClass:
 
 @dataclass(frozen=True)
 class Ranking:
-    """Configurations best first, their classes, and the optimum (unique? margin to the runner-up)."""
+    """Configurations best first, their classes, the optimum (unique? margin to the runner-up) and
+    the outcome of every family searched (``outcomes``: one :class:`sbopt.search.run.Outcome` each,
+    in the order of the families)."""
 
     scene: Scene
     configurations: tuple[RankedConfiguration, ...]
     classes: tuple[OptimumClass, ...]
     optimum: dict
     limits: dict
-    failed: int
+    outcomes: tuple[dict, ...] = ()
+
+    def outcome_counts(self) -> dict[str, int]:
+        counts = {v: 0 for v in VERDICTS}
+        for o in self.outcomes:
+            counts[o["verdict"]] += 1
+        return counts
 
     def to_dict(self, top: int | None = None) -> dict[str, Any]:
         confs = self.configurations if top is None else self.configurations[:top]
         return {"scene": self.scene.to_dict(), "limits": self.limits,
                 "configurations": [c.to_dict() for c in confs],
                 "classes": [c.to_dict() for c in self.classes if top is None or min(c.members) < top],
-                "optimum": self.optimum, "failed": self.failed}
+                "optimum": self.optimum, "outcomes": self.outcome_counts(),
+                "failures": [{"family": o["family"], "reason": o["reason"], "status": o["status"]}
+                             for o in self.outcomes if o["verdict"] == "solver_failed"],
+                "screened": [{"family": o["family"], "verdict": o["verdict"], "reason": o["reason"]}
+                             for o in self.outcomes if o["verdict"] in ("not_admissible", "not_realizable")]}
 
     @classmethod
     def from_dict(cls, d) -> "Ranking":
-        return cls(Scene.from_dict(d["scene"]), tuple(RankedConfiguration.from_dict(c) for c in d["configurations"]),
+        outcomes = [dict(o, status="", attempts=0) for o in d.get("screened", ())]
+        outcomes += [dict(o, verdict="solver_failed", attempts=0) for o in d.get("failures", ())]
+        confs = tuple(RankedConfiguration.from_dict(c) for c in d["configurations"])
+        outcomes += [{"family": c.family, "verdict": "optimal", "reason": "", "status": "", "attempts": 0}
+                     for c in confs]
+        outcomes += [{"family": a, "verdict": "alias", "reason": "", "status": "", "attempts": 0}
+                     for c in confs for a in c.aliases]
+        return cls(Scene.from_dict(d["scene"]), confs,
                    tuple(OptimumClass(c["id"], c["dissipation"], c["stress_ratio"], tuple(c["members"]))
-                         for c in d["classes"]), dict(d["optimum"]), dict(d["limits"]), int(d.get("failed", 0)))
-
-
-def generate_families(max_cells: int = 4, max_reflections: int = 3, mirrors: bool = True) -> list[Family]:
-    """The diagonal, the X, every q x r lattice with q, r <= max_cells, the reflecting paths up to
-    ``max_reflections`` and (``mirrors``) each open path with its mirror image."""
-    for name, v in (("max_cells", max_cells), ("max_reflections", max_reflections)):
-        if isinstance(v, bool) or int(v) != v or v < 0:
-            raise InputError(f"{name} must be an integer >= 0, got {v!r}")
-    fams: list[Family] = [x_pattern()]
-    fams += [lattice(q, r) for q in range(1, max_cells + 1) for r in range(1, max_cells + 1)]
-    paths = list(reflecting_paths(max_reflections))
-    fams += paths
-    if mirrors:
-        fams += [mirrored(p) for p in paths if dict(p.meta).get("start") is not None and p.n_params]
-    if not any(f.kind == "diagonal" for f in fams):  # pragma: no cover - paths include it
-        fams.append(diagonal())
-    return fams
+                         for c in d["classes"]), dict(d["optimum"]), dict(d["limits"]), tuple(outcomes))
 
 
 def group_classes(values: Sequence[float], rtol: float = RTOL, atol: float = ATOL) -> list[list[int]]:
@@ -151,27 +145,6 @@ def group_classes(values: Sequence[float], rtol: float = RTOL, atol: float = ATO
         else:
             classes.append([i])
     return classes
-
-
-def _solve_all(scene: Scene, families: Iterable[Family], progress: bool) -> tuple[list[tuple[Family, OptimizationResult]], int]:
-    fams = list(families)
-    it = fams
-    if progress:
-        from tqdm.auto import tqdm
-
-        it = tqdm(fams, desc="families", leave=False)
-    out, failed = [], 0
-    for fam in it:
-        try:
-            res = _solver(fam).solve(scene)
-        except RuntimeError:
-            failed += 1
-            continue
-        if res.success and res.check is not None and res.check.realizable:
-            out.append((fam, res))
-        else:
-            failed += 1
-    return out, failed
 
 
 def flat_parameters(family: Family, theta, scene: Scene, e: float, delta: float = 1e-2,
@@ -205,19 +178,15 @@ def flat_parameters(family: Family, theta, scene: Scene, e: float, delta: float 
     return tuple(flat)
 
 
-def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: Iterable[Family] | None = None,
-         rtol: float = RTOL, atol: float = ATOL, progress: bool = True) -> Ranking:
-    """Rank the optimal configurations of every family for ``scene`` (see the module docstring)."""
-    fams = generate_families(max_cells, max_reflections) if families is None else list(families)
-    solved, failed = _solve_all(scene, fams, progress)
-    solved.sort(key=lambda fr: (fr[1].dissipation, fr[0].name))
-    # one entry per layout: a degenerate boundary solution counts as the smaller layout it became
-    # (e.g. a 2x2 lattice whose offset ran to 0 is the X), and families that generate the same
-    # layout (the 1x1 lattice and the closed path B-R-T-L) count once; the others become aliases
+def _dedupe(solved):
+    """One entry per layout: a degenerate boundary solution counts as the smaller layout it became (a
+    2x2 lattice whose offset ran to 0 is the X), and families that reach the same layout (the 1x1
+    lattice and the closed path B-R-T-L) count once, the first (lowest e) being the entry and the
+    others its aliases."""
     seen: dict[str, int] = {}
     unique, aliases = [], []
     for fam, res in solved:
-        cfg, e = res.configuration, res.dissipation
+        cfg = res.configuration
         if res.degenerate and res.boundary is not None and res.boundary[1].realizable:
             cfg = res.boundary[0]
         key = cfg.canonical_key() if cfg is not None else fam.name
@@ -227,7 +196,28 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
         seen[key] = len(unique)
         unique.append((fam, res))
         aliases.append([])
-    solved = unique
+    return unique, aliases
+
+
+def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: Iterable[Family] | None = None,
+         rtol: float = RTOL, atol: float = ATOL, progress: bool = True, workers: int | None = 1,
+         retries: int = DEFAULT_RETRIES, seed: int = 0) -> Ranking:
+    """Rank the optimal configurations of every family for ``scene`` (see the module docstring).
+
+    ``workers``: processes for the search (None: all cores); the result is the same for any number.
+    ``retries`` and ``seed``: further starts of a family whose NLP fails (:mod:`sbopt.search.run`).
+    Every family's outcome is in ``Ranking.outcomes``.
+    """
+    fams = generate_families(max_cells, max_reflections) if families is None else list(families)
+    outs = solve_families(scene, fams, workers=workers, progress=progress, retries=retries, seed=seed)
+    solved = sorted(((f, o.result) for f, o in zip(fams, outs) if o.verdict == "solved"),
+                    key=lambda fr: (fr[1].dissipation, fr[0].name))
+    solved, aliases = _dedupe(solved)
+    alias_names = {a for al in aliases for a in al}
+    verdict = {o.family: ("alias" if o.family in alias_names else "optimal") if o.verdict == "solved" else o.verdict
+               for o in outs}
+    outcomes = tuple({"family": o.family, "verdict": verdict[o.family], "reason": o.reason, "status": o.status,
+                      "attempts": o.attempts} for o in outs)
     groups = group_classes([r.dissipation for _, r in solved], rtol, atol)
     class_of = {i: c for c, g in enumerate(groups) for i in g}
     flat = {i: flat_parameters(solved[i][0], solved[i][1].theta, scene, solved[i][1].dissipation, rtol=rtol, atol=atol)
@@ -249,20 +239,26 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
                      float(np.mean([confs[i].stress_ratio for i in g])), tuple(g))
         for c, g in enumerate(groups)
     )
+    space = (f"the paper's class up to {max_cells} x {max_cells} lattices and {max_reflections} reflections "
+             f"({len(fams)} families)" if families is None else f"the {len(fams)} given families")
     if classes:
         margin = classes[1].dissipation - classes[0].dissipation if len(classes) > 1 else None
         best = classes[0].members
         optimum = {"unique": len(best) == 1 and not confs[best[0]].flat_params, "margin": margin, "class": 0,
                    "labels": [confs[i].label for i in best],
-                   "flat_params": {confs[i].label: list(confs[i].flat_params) for i in best if confs[i].flat_params}}
+                   "flat_params": {confs[i].label: list(confs[i].flat_params) for i in best if confs[i].flat_params},
+                   "space": space}
     else:
-        # say so instead of returning an empty list silently (e.g. tan(beta) far below mu)
-        optimum = {"unique": False, "margin": None, "class": None, "labels": [],
-                   "note": f"no realizable optimum: all {len(fams)} families failed or are not realizable "
-                           "in this scene (a common cause: a box too flat for bands steeper than phi = atan(mu))"}
+        counts = {v: sum(1 for o in outcomes if o["verdict"] == v) for v in VERDICTS}
+        # a result, not an error: say so instead of returning an empty list silently
+        optimum = {"unique": False, "margin": None, "class": None, "labels": [], "space": space,
+                   "note": f"no realizable optimum among the {len(fams)} families: {counts['not_admissible']} not "
+                           f"admissible, {counts['not_realizable']} not realizable, {counts['solver_failed']} "
+                           "failed in the solver (a common cause: a box too flat for bands steeper than "
+                           "phi = atan(mu))"}
     limits = {"max_cells": max_cells, "max_reflections": max_reflections, "rtol": rtol, "atol": atol,
-              "families": len(fams)}
-    return Ranking(scene, confs, classes, optimum, limits, failed)
+              "families": len(fams), "retries": retries, "seed": seed}
+    return Ranking(scene, confs, classes, optimum, limits, outcomes)
 
 
 def lattice_gap(scene: Scene, max_cells: Sequence[int], progress: bool = False) -> list[dict]:

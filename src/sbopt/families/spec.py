@@ -27,7 +27,10 @@ def family_spec(family: Family) -> dict[str, Any]:
     if family.kind == "lattice":
         return {"kind": "lattice", "q": int(meta["q"]), "r": int(meta["r"])}
     if family.kind == "path":
-        return {"kind": "path", "walls": list(meta["walls"]), "start": meta["start"], "end": meta["end"]}
+        out = {"kind": "path", "walls": list(meta["walls"]), "start": meta["start"], "end": meta["end"]}
+        if meta.get("folded"):
+            out["folded"] = True
+        return out
     if family.kind == "x":
         return {"kind": "x"}
     if family.kind == "diagonal":
@@ -43,7 +46,8 @@ def family_from_spec(spec: Mapping[str, Any]) -> Family:
         if kind == "lattice":
             return lattice(int(spec["q"]), int(spec["r"]))
         if kind == "path":
-            return path_family(tuple(spec["walls"]), spec.get("start"), spec.get("end"))
+            return path_family(tuple(spec["walls"]), spec.get("start"), spec.get("end"),
+                               folded=bool(spec.get("folded", False)))
         if kind == "x":
             return x_pattern()
         if kind == "diagonal":

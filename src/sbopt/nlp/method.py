@@ -53,17 +53,24 @@ UNREALIZABLE_START_ITER = 200
 
 
 def _merge_segments(bands, tol):
-    """Segments of the bands with zero-length and repeated ones removed (merged bands)."""
-    out, seen = [], set()
+    """Segments of the bands with zero-length ones and repeated ones (both ends within ``tol`` of a
+    kept segment's ends) removed: the bands merged."""
+    out: list = []
     for band in bands:
         for p, q in zip(band[:-1], band[1:]):
-            if np.hypot(q[0] - p[0], q[1] - p[1]) <= tol:
+            p, q = np.asarray(p, float), np.asarray(q, float)
+            if np.hypot(*(q - p)) <= tol:
                 continue
-            key = frozenset((tuple(np.round(p, 9)), tuple(np.round(q, 9))))
-            if key not in seen:
-                seen.add(key)
-                out.append([tuple(p), tuple(q)])
-    return out
+            if any(max(np.hypot(*(p - a)), np.hypot(*(q - b))) <= tol or max(np.hypot(*(p - b)), np.hypot(*(q - a))) <= tol
+                   for a, b in out):
+                continue
+            out.append((p, q))
+    return [[tuple(p), tuple(q)] for p, q in out]
+
+
+#: Segments closer than this (times the box size) at an optimum have merged: the layout it became is
+#: reported (a pattern and its mirror image meeting, converging to the pattern alone).
+MERGE_TOL = 1e-5
 
 
 class FamilySolver:
@@ -309,17 +316,29 @@ class FamilySolver:
         if at_bound:
             notes.append("degenerate boundary solution: " + ", ".join(at_bound) + " at its bound "
                          "(a vertex ran into a corner or a cell vanished)")
-        if at_bound and not lean:
-            near = 2 * max(np.max(lo), 1.0 - np.min(hi), 1e-7) if fam.n_params else 0.0
+        merged = None
+        if cfg is not None and not lean and not at_bound:
+            bands = fam.bands(theta, box)
+            merged = _merge_segments(bands, box.size * MERGE_TOL)
+            if len(merged) == sum(len(b) - 1 for b in bands):
+                merged = None
+            else:
+                notes.append("degenerate solution: segments met (within "
+                             f"{MERGE_TOL:g} of the box size) and merged")
+        if (at_bound or merged is not None or (cfg is not None and not preserved)) and not lean:
+            # the layout it became: vertices at a bound moved into their corners, and segments that
+            # coincide to the NLP's accuracy (a pattern and its mirror image meeting) merged
+            near = 2 * max(np.max(lo), 1.0 - np.min(hi), 1e-7) if at_bound else 0.0
             snapped = np.where(theta <= near, 0.0, np.where(theta >= 1.0 - near, 1.0, theta))
             try:
-                bcfg = Configuration.from_bands(box, _merge_segments(fam.bands(snapped, box), box.size * 1e-9))
+                bcfg = Configuration.from_bands(box, merged if merged is not None else
+                                                _merge_segments(fam.bands(snapped, box), box.size * 1e-9))
                 bev = evaluate(scene, bcfg)
                 boundary = (bcfg, bev)
-                notes.append(f"moved into the corners it becomes a layout of {len(bcfg.domains)} domains and "
-                             f"{len(bcfg.segments)} segment(s), e = {bev.dissipation}")
+                notes.append(f"{'moved into the corners ' if at_bound else 'merged, '}it becomes a layout of "
+                             f"{len(bcfg.domains)} domains and {len(bcfg.segments)} segment(s), e = {bev.dissipation}")
             except ConfigurationError as exc:
-                notes.append(f"moved into the corner it is no valid layout ({exc})")
+                notes.append(f"{'moved into the corner' if at_bound else 'merged'} it is no valid layout ({exc})")
         if check is not None and check.realizable and success:
             if abs(check.dissipation - raw["e"]) > 1e-6 * max(1.0, abs(raw["e"])):
                 notes.append(f"the evaluator's e = {check.dissipation:.12g} differs from the NLP's")
@@ -328,7 +347,8 @@ class FamilySolver:
             iterations=raw["iterations"], time_s=raw["time"], theta=theta, angles=raw["angles"],
             dissipation=raw["e"], stress_ratio=1.0 + raw["e"], stress_ratio_walls=raw["sigma_yy"] / scene.sigma_xx,
             n_vars=nlp.n_vars, n_cons=nlp.n_cons, values=values, check=check, configuration=cfg,
-            topology_preserved=preserved, degenerate=bool(at_bound) or not preserved, notes=tuple(notes), x=x,
+            topology_preserved=preserved, degenerate=bool(at_bound) or not preserved or merged is not None,
+            notes=tuple(notes), x=x,
             boundary=boundary, symmetry=red.transforms if red is not None else (), reduction=red,
             reference=reference, mechanism=mech,
         )

@@ -28,7 +28,7 @@ Examples
 --------
 >>> from sbopt.scene import Scene
 >>> from sbopt.families import lattice, path_family
->>> topology_verdict(path_family(("right", "left"), "BL", "BR"))   # the top domain spans the width
+>>> topology_verdict(path_family(("right", "left"), "BL", "BR", folded=True))   # the top domain spans the width
 'a domain touches the left and right walls (it cannot translate with both)'
 >>> sc = Scene.from_aspect(0.6, mu=0.2176)
 >>> steepness_verdict(lattice(1, 3), sc)[:44]   # cells of aspect 0.2: slope 0.2 < mu
@@ -132,6 +132,22 @@ def _linear_constraints(family: Family, free: np.ndarray):
     return np.array(rows, float).reshape(len(rows), len(free)), np.array(lo), np.array(hi)
 
 
+def _dy_signs(family: Family):
+    """The sign of each input segment's ``dy`` when the family fixes it (a reflecting path's
+    directions, :func:`sbopt.families.paths.reflection_directions`; a mirror pair: the same twice;
+    a lattice: those of its start)."""
+    meta = dict(family.meta)
+    if family.kind == "lattice":
+        # every cell keeps a positive width and height (the family's constraints), so no segment's
+        # direction changes sign: the signs at the start hold everywhere
+        return tuple(int(np.sign(d)) for d in _vectors(family, family.theta0, 1.0, 1.0)[:, 1])
+    if family.kind == "mirrored":
+        base = _dy_signs(meta["base"])
+        return None if base is None else base + base
+    dirs = meta.get("directions") if family.kind == "path" else None
+    return None if dirs is None else tuple(d[1] for d in dirs)
+
+
 def steepness_verdict(family: Family, scene: Scene) -> str | None:
     """Why no parameter vector of ``family`` makes every segment steeper than ``phi`` in ``scene``
     (then it is not realizable), or None (some does, or the test does not apply)."""
@@ -149,6 +165,9 @@ def steepness_verdict(family: Family, scene: Scene) -> str | None:
     dy_lo = d0[:, 1] + np.minimum(D[:, 1] * lo, D[:, 1] * hi).sum(axis=1)
     dy_hi = d0[:, 1] + np.maximum(D[:, 1] * lo, D[:, 1] * hi).sum(axis=1)
     options = [[s for s in (1, -1) if (s > 0 and h > 0) or (s < 0 and l_ < 0)] for l_, h in zip(dy_lo, dy_hi)]
+    known = _dy_signs(family)
+    if known is not None and len(known) == len(options):
+        options = [[s] if s in o else [] for s, o in zip(known, options)]
     if any(not o for o in options):
         return "a segment is horizontal for every parameter vector"
     n_choices = int(np.prod([len(o) for o in options], dtype=float))

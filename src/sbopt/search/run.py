@@ -1,0 +1,175 @@
+"""Run a search: every family of a scene screened, then solved, in parallel, each with its outcome.
+
+For each family, in this order (the first that applies decides):
+
+1. :func:`sbopt.search.screen.topology_verdict`: ``"not_admissible"`` (a proof, no NLP).
+2. :func:`sbopt.search.screen.steepness_verdict`: ``"not_realizable"`` (a proof, no NLP).
+3. The NLP (:class:`sbopt.nlp.FamilySolver`) from the family's start. A result counts when the
+   NLP succeeded and the evaluator finds the layout at its optimum realizable.
+4. Otherwise up to ``retries`` further starts, random points of the family drawn with a seed
+   fixed by ``seed`` and the family's name (so the outcome does not depend on the worker or the
+   order), each solved the same way; the best counts. When none does, the outcome is
+   ``"solver_failed"`` with the reason and IPOPT's status of every attempt: a family the
+   search could not decide, not a proof that it is not realizable.
+
+Successful families come back as ``"solved"``; the ranking then calls each ``"optimal"`` or, when
+its optimum is a layout that another family already reached, ``"alias"``.
+
+Parallel runs (``workers > 1``) use a process pool; each task rebuilds its family from its plain
+data form (:mod:`sbopt.families.spec`) and each worker keeps its compiled NLPs for the tasks it
+gets. Outcomes come back in the order of the families, and every number in them is the same for
+every number of workers (only timings differ).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import sys
+import time
+import zlib
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from sbopt.arrangement import ConfigurationError
+from sbopt.families.base import Family
+from sbopt.families.spec import family_from_spec, family_spec
+from sbopt.nlp import FamilySolver, OptimizationResult
+from sbopt.scene import Scene
+from sbopt.search.screen import steepness_verdict, topology_verdict
+
+__all__ = ["Outcome", "VERDICTS", "solve_families", "DEFAULT_RETRIES", "default_workers"]
+
+log = logging.getLogger("sbopt")
+
+VERDICTS = ("optimal", "alias", "not_admissible", "not_realizable", "solver_failed")
+
+#: Further starts a family gets before it is reported as ``solver_failed``.
+DEFAULT_RETRIES = 2
+
+_SOLVERS: dict[str, FamilySolver] = {}  # per process: one solver (compiled NLPs) per family
+
+
+@dataclass(frozen=True, eq=False)
+class Outcome:
+    """What the search found for one family: a verdict with its reason, and the result if any."""
+
+    family: str
+    verdict: str  # "solved" (then "optimal"/"alias" in a ranking), "not_admissible", ...
+    reason: str = ""
+    status: str = ""
+    attempts: int = 0
+    time_s: float = 0.0
+    result: OptimizationResult | None = field(default=None, repr=False)
+
+    def to_dict(self) -> dict:
+        return {"family": self.family, "verdict": self.verdict, "reason": self.reason, "status": self.status,
+                "attempts": self.attempts}
+
+
+def default_workers() -> int:
+    """All cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _solver(family: Family) -> FamilySolver:
+    if family.name not in _SOLVERS:
+        # the search drops unsuccessful NLP results unread: no evaluator run at their theta*
+        _SOLVERS[family.name] = FamilySolver(family, check_failed=False)
+    return _SOLVERS[family.name]
+
+
+def _usable(res: OptimizationResult) -> bool:
+    return bool(res.success and res.check is not None and res.check.realizable)
+
+
+def _attempt(family: Family, scene: Scene, theta0) -> tuple[OptimizationResult | None, str, str]:
+    try:
+        res = _solver(family).solve(scene, theta0=theta0)
+    except (RuntimeError, ConfigurationError) as exc:
+        return None, str(exc), "no admissible start"
+    if _usable(res):
+        return res, "", res.status
+    why = "the NLP failed" if not res.success else "the optimum is not realizable (evaluator)"
+    return None, why, res.status
+
+
+def _decide(family: Family, scene: Scene, retries: int, seed: int) -> Outcome:
+    t0 = time.perf_counter()
+    why = topology_verdict(family)
+    if why:
+        return Outcome(family.name, "not_admissible", why, time_s=time.perf_counter() - t0)
+    why = steepness_verdict(family, scene)
+    if why:
+        return Outcome(family.name, "not_realizable", why, time_s=time.perf_counter() - t0)
+    rng = np.random.default_rng([seed, zlib.crc32(family.name.encode())])
+    starts = [None] + ([family.random_theta(rng) for _ in range(retries)] if family.n_params else [])
+    best, reasons, statuses = None, [], []
+    for k, th0 in enumerate(starts):
+        res, why, status = _attempt(family, scene, th0)
+        statuses.append(status)
+        if res is not None:
+            if best is None or res.dissipation < best.dissipation:
+                best = res
+            break  # the first usable start decides; the retries exist for failures
+        reasons.append(f"start {k + 1}: {why}")
+        log.info("%s: %s (%s)", family.name, why, status)
+    dt = time.perf_counter() - t0
+    if best is None:
+        return Outcome(family.name, "solver_failed", "; ".join(reasons), "; ".join(statuses), len(starts), dt)
+    return Outcome(family.name, "solved", status=best.status, attempts=len(statuses), time_s=dt, result=best)
+
+
+def _task(args) -> Outcome:
+    spec, scene_dict, retries, seed = args
+    return _decide(family_from_spec(spec), Scene.from_dict(scene_dict), retries, seed)
+
+
+def solve_families(scene: Scene, families: Sequence[Family], workers: int | None = None, progress: bool = True,
+                   retries: int = DEFAULT_RETRIES, seed: int = 0) -> list[Outcome]:
+    """The outcome of every family in ``scene``, in the order of ``families`` (module docstring).
+
+    ``workers``: processes (default: all cores; 1: this process). Families without a plain-data
+    form (user layouts) are solved in this process.
+    """
+    fams = list(families)
+    workers = default_workers() if workers is None else int(workers)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(fams), desc="families", leave=False, file=sys.stderr)
+    out: list[Outcome | None] = [None] * len(fams)
+    specs = []
+    for i, fam in enumerate(fams):
+        try:
+            specs.append((i, family_spec(fam)))
+        except Exception:  # noqa: BLE001 - no plain-data form: solved here
+            specs.append((i, None))
+    remote = [(i, s) for i, s in specs if s is not None] if workers > 1 and len(fams) > 1 else []
+    local = [i for i, s in specs if s is None] if remote else list(range(len(fams)))
+    try:
+        if remote:
+            import multiprocessing as mp
+
+            ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
+            with ProcessPoolExecutor(max_workers=min(workers, len(remote)), mp_context=ctx) as pool:
+                tasks = [(s, scene.to_dict(), retries, seed) for _, s in remote]
+                for (i, _), oc in zip(remote, pool.map(_task, tasks, chunksize=1)):
+                    out[i] = oc
+                    if bar is not None:
+                        bar.update()
+        for i in local:
+            out[i] = _decide(fams[i], scene, retries, seed)
+            if bar is not None:
+                bar.update()
+    finally:
+        if bar is not None:
+            bar.close()
+    return out  # type: ignore[return-value]
