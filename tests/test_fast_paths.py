@@ -71,38 +71,35 @@ def test_evaluator_fast_path_equals_full_path_on_lattices_with_gcd_above_one(mon
         _same(ev1, ev2)
 
 
-def test_rank_skips_only_the_checks_of_failed_nlps():
-    """The ranking's solvers skip the evaluator at theta* where the NLP failed (the ranking drops those
+def test_rank_skips_only_the_checks_of_failed_nlps(monkeypatch):
+    """The search's solvers skip the evaluator at theta* where the NLP failed (the ranking drops those
     results unread). SECOND METHOD: the same ranking with solvers that run every check gives the same
     JSON (times aside); a failed result has no check and says why, a successful one is checked."""
     from test_hard_cases import _strip_times as strip
 
     from sbopt import ranking
     from sbopt.nlp import FamilySolver
+    from sbopt.search import run
 
     sc = Scene.from_aspect(0.6, mu=0.2176)
-
-    # lattice 1x3: its NLP fails in this scene (IPOPT: infeasible); the others succeed
-    fams = [lattice(1, 3), lattice(2, 1), lattice(2, 2), x_pattern(), path_family(("top",), "BL", "BR")]
-    ranking._SOLVERS.clear()
+    # lattice 1x2 from a start off its uniform cells: its NLP fails there (the retries reach it)
+    fams = [lattice(1, 2), lattice(2, 1), lattice(2, 2), x_pattern(), path_family(("top",), "BL", "BR")]
+    monkeypatch.setattr(run, "_SOLVERS", {})
     r1 = ranking.rank(sc, families=fams, progress=False)
-    assert r1.failed >= 1
-    lean = dict(ranking._SOLVERS)
-    ranking._SOLVERS.clear()
-    for fam in fams:
-        ranking._SOLVERS[fam.name] = FamilySolver(fam)  # checks everything
+    lean = dict(run._SOLVERS)
+    monkeypatch.setattr(run, "_SOLVERS", {fam.name: FamilySolver(fam) for fam in fams})  # checks everything
     r2 = ranking.rank(sc, families=fams, progress=False)
-    ranking._SOLVERS.clear()
     assert strip(r1.to_dict()) == strip(r2.to_dict())
     n_failed = 0
     for fam in fams:
-        try:
-            res = lean[fam.name].solve(sc)
-        except RuntimeError:
-            continue
-        if res.success:
-            assert res.check is not None
-        else:
-            n_failed += 1
-            assert res.check is None and any("evaluator was not run" in n for n in res.notes)
+        for th in [None] + [np.full(fam.n_params, 0.05)] * bool(fam.n_params):
+            try:
+                res = lean[fam.name].solve(sc, theta0=th)
+            except RuntimeError:
+                continue
+            if res.success:
+                assert res.check is not None
+            else:
+                n_failed += 1
+                assert res.check is None and any("evaluator was not run" in n for n in res.notes)
     assert n_failed >= 1

@@ -249,7 +249,9 @@ def test_scene_where_no_family_is_realizable():
     sc = Scene.from_aspect(0.05, mu=2.0)
     r = rank(sc, max_cells=2, max_reflections=1, progress=False)
     assert r.configurations == () and r.classes == ()
-    assert r.failed == r.limits["families"] == 11
+    counts = r.outcome_counts()
+    assert counts["optimal"] == counts["alias"] == 0
+    assert sum(counts.values()) == r.limits["families"] == len(generate_families(2, 1))
     assert r.optimum["class"] is None and "no realizable optimum" in r.optimum["note"]
     d = r.to_dict()
     assert d["configurations"] == [] and d["optimum"]["margin"] is None
