@@ -201,15 +201,16 @@ def _dedupe(solved):
 
 def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: Iterable[Family] | None = None,
          rtol: float = RTOL, atol: float = ATOL, progress: bool = True, workers: int | None = 1,
-         retries: int = DEFAULT_RETRIES, seed: int = 0) -> Ranking:
+         retries: int = DEFAULT_RETRIES, seed: int = 0, screen: bool = True) -> Ranking:
     """Rank the optimal configurations of every family for ``scene`` (see the module docstring).
 
     ``workers``: processes for the search (None: all cores); the result is the same for any number.
-    ``retries`` and ``seed``: further starts of a family whose NLP fails (:mod:`sbopt.search.run`).
-    Every family's outcome is in ``Ranking.outcomes``.
+    ``retries`` and ``seed``: further starts of a family whose NLP fails (:mod:`sbopt.search.run`);
+    ``screen=False`` skips the exact screens (every family goes to the NLP). Every family's outcome
+    is in ``Ranking.outcomes``.
     """
     fams = generate_families(max_cells, max_reflections) if families is None else list(families)
-    outs = solve_families(scene, fams, workers=workers, progress=progress, retries=retries, seed=seed)
+    outs = solve_families(scene, fams, workers=workers, progress=progress, retries=retries, seed=seed, screen=screen)
     solved = sorted(((f, o.result) for f, o in zip(fams, outs) if o.verdict == "solved"),
                     key=lambda fr: (fr[1].dissipation, fr[0].name))
     solved, aliases = _dedupe(solved)

@@ -1,3 +1,100 @@
-"""Placeholder replaced below."""
-def disable():
-    pass
+"""An on-disk cache of compiled NLPs, so that a second run rebuilds nothing.
+
+What is stored for one problem (one family, reference topology, mechanism and reduction; the key
+also holds the solver options, the sbopt and CasADi versions): the CasADi functions of the NLP
+(objective and kept constraints, all constraints, the reported quantities), serialised by CasADi,
+and the plain arrays around them (bounds, variable slices, the force layout). Loading them skips
+the symbolic assembly and the choice of independent rows; IPOPT's solvers are made from the
+loaded functions.
+
+Where: ``$SBOPT_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/sbopt`` or ``~/.cache/sbopt``, one
+folder per sbopt and CasADi version. Off with ``SBOPT_NO_CACHE=1``, :func:`disable` or
+``sbopt rank --no-cache``. Safe under concurrent processes: an entry is written to a temporary
+file in the same folder and renamed into place (atomic on POSIX), so a reader sees a whole entry
+or none; a damaged entry is ignored and rewritten. Nothing is written to the working directory.
+
+>>> import tempfile, os
+>>> d = tempfile.mkdtemp()
+>>> os.environ["SBOPT_CACHE_DIR"] = d
+>>> store("k", b"payload"); load("k")
+b'payload'
+>>> del os.environ["SBOPT_CACHE_DIR"]
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import os
+import tempfile
+from pathlib import Path
+
+__all__ = ["directory", "enabled", "disable", "enable", "load", "store", "key_of"]
+
+log = logging.getLogger("sbopt")
+
+_STATE = {"enabled": None}
+
+
+def _versions() -> str:
+    import casadi
+
+    from sbopt import __version__
+
+    return f"sbopt-{__version__}-casadi-{casadi.__version__}"
+
+
+def directory() -> Path:
+    """The cache folder of this sbopt and CasADi version (not created until something is stored)."""
+    base = os.environ.get("SBOPT_CACHE_DIR")
+    if not base:
+        base = os.path.join(os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
+                            "sbopt")
+    return Path(base) / _versions()
+
+
+def enabled() -> bool:
+    if _STATE["enabled"] is not None:
+        return bool(_STATE["enabled"])
+    return os.environ.get("SBOPT_NO_CACHE", "") not in ("1", "true", "yes")
+
+
+def disable() -> None:
+    """Neither read nor write the cache in this process."""
+    _STATE["enabled"] = False
+
+
+def enable() -> None:
+    _STATE["enabled"] = True
+
+
+def key_of(*parts) -> str:
+    """A file name from the ``repr`` of ``parts`` (sha256)."""
+    return hashlib.sha256(repr(parts).encode()).hexdigest()
+
+
+def load(key: str) -> bytes | None:
+    if not enabled():
+        return None
+    path = directory() / key
+    try:
+        return path.read_bytes()
+    except FileNotFoundError:
+        return None
+    except OSError as exc:  # unreadable: go on without the cache
+        log.info("cache: cannot read %s (%s)", path, exc)
+        return None
+
+
+def store(key: str, data: bytes) -> None:
+    if not enabled():
+        return
+    folder = directory()
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-")
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, folder / key)
+    except OSError as exc:  # a full disk or a read-only home: go on without the cache
+        log.info("cache: cannot write %s (%s)", folder, exc)

@@ -22,6 +22,7 @@ Both values are reported for every solution and must agree (a test).
 
 from __future__ import annotations
 
+import pickle
 from dataclasses import dataclass
 
 import casadi as ca
@@ -33,8 +34,9 @@ from sbopt.families.symmetry import Reduction
 from sbopt.geometry import geometry
 from sbopt.kinematics import kinematic_system, slip_system, wall_slip_system
 from sbopt.scene import COMPRESSING_WALLS, Scene
+from sbopt.nlp import cache
 from sbopt.nlp.solver import IPOPT_OPTIONS, LBFGS, CompiledSolvers
-from sbopt.statics import statics_system
+from sbopt.statics import ForceLayout, statics_system
 
 __all__ = ["Mechanism", "FamilyNLP", "IPOPT_OPTIONS", "LBFGS", "scene_parameters", "independent_rows",
            "reduced_parameters", "reduced_bounds"]
@@ -101,6 +103,20 @@ def scene_parameters(scene: Scene) -> np.ndarray:
     return np.array([scene.mu, scene.wall_friction, scene.sigma_xx, scene.box.width, scene.box.height])
 
 
+#: Families whose name determines them (generated ones): only their problems are cached on disk.
+_CACHEABLE = ("path", "lattice", "mirrored", "x", "diagonal")
+
+
+def _cache_key(family, reference, mechanism, reduction, angle_margin, options, objective):
+    if family.kind not in _CACHEABLE:
+        return None
+    red = None if reduction is None else (reduction.transforms, reduction.free, reduction.matrix, reduction.offset)
+    return cache.key_of("FamilyNLP/1", family.name, family.param_names, family.lower, family.upper,
+                        reference.canonical_key(symmetric=False), len(reference.segments), tuple(reference.topology.contacts),
+                        tuple(reference.topology.segments), mechanism, red, angle_margin,
+                        sorted((options or {}).items()), objective)
+
+
 class FamilyNLP:
     """One family, one reference topology, one mechanism: the NLP and its solver.
 
@@ -115,6 +131,17 @@ class FamilyNLP:
                  objective: str = "stress", reduction: Reduction | None = None):
         self.family, self.reference, self.mechanism = family, reference, mechanism
         self.reduction = reduction
+        key = _cache_key(family, reference, mechanism, reduction, angle_margin, options, objective)
+        data = cache.load(key) if key is not None else None
+        if data is not None and self._load(data, options):
+            self.cached = True
+            return
+        self.cached = False
+        self._build(family, reference, mechanism, x_ref, p_ref, angle_margin, options, objective, reduction)
+        if key is not None:
+            cache.store(key, self._dump())
+
+    def _build(self, family, reference, mechanism, x_ref, p_ref, angle_margin, options, objective, reduction):
         topo = reference.topology
         p = ca.SX.sym("p", 5)
         mu, mu_w, sxx, Lx, Ly = (p[i] for i in range(5))
@@ -204,9 +231,44 @@ class FamilyNLP:
         ubx[self.index["theta"]] = th_upper
         lbx[n0 : n0 + K + Cc] = 0.0
         self.lbx, self.ubx = lbx, ubx
-        self.solvers = CompiledSolvers({"x": x, "p": p, "f": (sigma_yy / sxx - 1.0) if objective == "stress" else e,
-                                        "g": G}, family.kind, options)
+        obj = (sigma_yy / sxx - 1.0) if objective == "stress" else e
+        self.solvers = CompiledSolvers({"x": x, "p": p, "f": obj, "g": G}, family.kind, options)
+        self._fg = ca.Function("fg", [x, p], [obj, G])
         self._aux = ca.Function("aux", [x, p], [e, sigma_yy, dv, w, ca.vertcat(*[ca.atan2(ca.fabs(t[1]), ca.fabs(t[0])) for t in geo.tangents])])
+
+    _ARRAYS = ("lbg", "ubg", "lbx", "ubx", "_lbg_all", "_ubg_all")
+
+    def _dump(self) -> bytes:
+        """The compiled problem as plain data (:mod:`sbopt.nlp.cache`)."""
+        lay = self.layout
+        return pickle.dumps({
+            "fg": self._fg.serialize(), "g_all": self._g_all.serialize(), "aux": self._aux.serialize(),
+            "arrays": {k: np.asarray(getattr(self, k)) for k in self._ARRAYS},
+            "index": {k: (v.start, v.stop) for k, v in self.index.items()},
+            "sizes": (self.n_vars, self.n_cons, self.dropped),
+            "layout": (lay.n_segments, lay.comp, lay.static),
+        })
+
+    def _load(self, data: bytes, options) -> bool:
+        try:
+            d = pickle.loads(data)
+            fg = ca.Function.deserialize(d["fg"])
+            self._g_all = ca.Function.deserialize(d["g_all"])
+            self._aux = ca.Function.deserialize(d["aux"])
+            for k in self._ARRAYS:
+                setattr(self, k, np.asarray(d["arrays"][k], float))
+            self.index = {k: slice(a, b) for k, (a, b) in d["index"].items()}
+            self.n_vars, self.n_cons, self.dropped = d["sizes"]
+            n_seg, comp, static = d["layout"]
+        except Exception:  # noqa: BLE001 - a damaged or foreign entry: build instead
+            return False
+        # the force layout without its symbolic cone coefficients (the NLP holds them)
+        self.layout = ForceLayout(n_seg, tuple(comp), tuple(static), ())
+        x, p = ca.SX.sym("x", self.n_vars), ca.SX.sym("p", 5)
+        f, g = fg(x, p)
+        self._fg = fg
+        self.solvers = CompiledSolvers({"x": x, "p": p, "f": f, "g": g}, self.family.kind, options)
+        return True
 
     def theta_of(self, x: np.ndarray) -> np.ndarray:
         """The family's full parameter vector at the NLP point ``x`` (expanded from the free

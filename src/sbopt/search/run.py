@@ -100,12 +100,12 @@ def _attempt(family: Family, scene: Scene, theta0) -> tuple[OptimizationResult |
     return None, why, res.status
 
 
-def _decide(family: Family, scene: Scene, retries: int, seed: int) -> Outcome:
+def _decide(family: Family, scene: Scene, retries: int, seed: int, screen: bool = True) -> Outcome:
     t0 = time.perf_counter()
-    why = topology_verdict(family)
+    why = topology_verdict(family) if screen else None
     if why:
         return Outcome(family.name, "not_admissible", why, time_s=time.perf_counter() - t0)
-    why = steepness_verdict(family, scene)
+    why = steepness_verdict(family, scene) if screen else None
     if why:
         return Outcome(family.name, "not_realizable", why, time_s=time.perf_counter() - t0)
     rng = np.random.default_rng([seed, zlib.crc32(family.name.encode())])
@@ -127,16 +127,17 @@ def _decide(family: Family, scene: Scene, retries: int, seed: int) -> Outcome:
 
 
 def _task(args) -> Outcome:
-    spec, scene_dict, retries, seed = args
-    return _decide(family_from_spec(spec), Scene.from_dict(scene_dict), retries, seed)
+    spec, scene_dict, retries, seed, screen = args
+    return _decide(family_from_spec(spec), Scene.from_dict(scene_dict), retries, seed, screen)
 
 
 def solve_families(scene: Scene, families: Sequence[Family], workers: int | None = None, progress: bool = True,
-                   retries: int = DEFAULT_RETRIES, seed: int = 0) -> list[Outcome]:
+                   retries: int = DEFAULT_RETRIES, seed: int = 0, screen: bool = True) -> list[Outcome]:
     """The outcome of every family in ``scene``, in the order of ``families`` (module docstring).
 
     ``workers``: processes (default: all cores; 1: this process). Families without a plain-data
-    form (user layouts) are solved in this process.
+    form (user layouts) are solved in this process. ``screen=False`` sends every family to the NLP
+    (a second method for the tests: the screens must not change what is found).
     """
     fams = list(families)
     workers = default_workers() if workers is None else int(workers)
@@ -160,13 +161,13 @@ def solve_families(scene: Scene, families: Sequence[Family], workers: int | None
 
             ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
             with ProcessPoolExecutor(max_workers=min(workers, len(remote)), mp_context=ctx) as pool:
-                tasks = [(s, scene.to_dict(), retries, seed) for _, s in remote]
+                tasks = [(s, scene.to_dict(), retries, seed, screen) for _, s in remote]
                 for (i, _), oc in zip(remote, pool.map(_task, tasks, chunksize=1)):
                     out[i] = oc
                     if bar is not None:
                         bar.update()
         for i in local:
-            out[i] = _decide(fams[i], scene, retries, seed)
+            out[i] = _decide(fams[i], scene, retries, seed, screen)
             if bar is not None:
                 bar.update()
     finally:

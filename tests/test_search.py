@@ -1,0 +1,185 @@
+"""The search (sbopt.search): exact screens confirmed by brute force, every family accounted for,
+the same answer for any number of workers and with the screens off, the class of reflecting paths.
+
+Independent sources: a brute-force scan of each screened family's parameters (the geometry of every
+segment, and the evaluator), the ranking with the screens off (every family through the NLP), the
+paper's closed forms (theory), and a recount of the generator.
+"""
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from sbopt import theory
+from sbopt.arrangement import ConfigurationError
+from sbopt.cli import main
+from sbopt.evaluate import evaluate
+from sbopt.families import path_family, reflecting_paths
+from sbopt.ranking import rank
+from sbopt.scene import Scene
+from sbopt.search.generate import PATH_COUNTS, generate_families
+from sbopt.search.run import VERDICTS
+
+SCREEN_SCENES = [Scene.from_aspect(0.3, mu=0.2176), Scene.from_aspect(0.6, mu=0.2176),
+                 Scene.from_aspect(0.25, mu=0.5, wall_friction=0.2), Scene.from_aspect(1.5, mu=0.226, wall_friction=0.12)]
+
+
+def _grid(fam, n):
+    """Points of a grid over the family's bounds that meet its constraints."""
+    axes = [np.linspace(lo, hi, n) for lo, hi in zip(fam.lower, fam.upper)]
+    for th in itertools.product(*axes):
+        if all(lo <= float(g) <= hi for g, lo, hi in fam.constraints(list(th))):
+            yield np.array(th)
+
+
+def _strip(d):
+    if isinstance(d, dict):
+        return {k: _strip(v) for k, v in d.items() if k not in ("time_s",)}
+    if isinstance(d, list):
+        return [_strip(v) for v in d]
+    return d
+
+
+@pytest.mark.parametrize("scene", SCREEN_SCENES, ids=lambda s: f"tan{s.box.aspect}-mu{s.mu}-w{s.wall_friction}")
+def test_every_screen_verdict_is_confirmed_by_brute_force(scene):
+    """BRUTE FORCE: for every family the screens call not realizable, no point of a grid over its
+    parameters has every segment steeper than phi (measured on the built layout, not by the LP), and
+    where the evaluator finds the layout realizable its mechanism leaves a segment without slip (a
+    smaller layout, outside the family). For every not-admissible verdict, no grid point with the
+    reference topology is admissible (evaluator)."""
+    fams = {f.name: f for f in generate_families(3, 2)}
+    r = rank(scene, max_cells=3, max_reflections=2, progress=False, retries=0)
+    phi = math.atan(scene.mu)
+    checked = 0
+    for o in r.outcomes:
+        if o["verdict"] not in ("not_realizable", "not_admissible"):
+            continue
+        fam = fams[o["family"]]
+        ref = fam.configuration(fam.theta0, scene.box)
+        for th in _grid(fam, 9 if fam.n_params <= 2 else 5):
+            try:
+                cfg = fam.configuration(th, scene.box)
+            except ConfigurationError:
+                continue
+            ev = evaluate(scene, cfg)
+            if o["verdict"] == "not_realizable":
+                assert not all(a > phi for a in cfg.angles), (fam.name, th)
+                if ev.realizable:
+                    assert np.any(np.abs(ev.segment_slip) <= 1e-8 * scene.box.size), (fam.name, th)
+            elif cfg.is_isomorphic(ref):
+                assert not ev.admissible, (fam.name, th)
+            checked += 1
+    assert checked > 0 or scene.box.aspect >= 1.0
+
+
+def test_outcomes_account_for_every_family_and_workers_do_not_change_the_answer():
+    """Every family has one outcome with its reason; two processes give the same JSON as one
+    (SECOND METHOD: the serial run), timings aside."""
+    sc = Scene.from_aspect(0.6, mu=0.2176)
+    r1 = rank(sc, max_cells=3, max_reflections=2, progress=False, workers=1)
+    r2 = rank(sc, max_cells=3, max_reflections=2, progress=False, workers=2)
+    assert _strip(r1.to_dict()) == _strip(r2.to_dict())
+    counts = r1.outcome_counts()
+    assert set(counts) == set(VERDICTS) and sum(counts.values()) == len(generate_families(3, 2))
+    d = r1.to_dict()
+    assert d["outcomes"] == counts
+    assert len(d["failures"]) == counts["solver_failed"]
+    assert len(d["screened"]) == counts["not_admissible"] + counts["not_realizable"]
+    for f in d["failures"] + d["screened"]:
+        assert f["reason"]
+    assert counts["optimal"] == len(r1.configurations)
+
+
+REFERENCE = [
+    # (tan(beta), mu, mu_w, families that must be in the best class, the independent value of s)
+    (math.tan(theory.alpha_mc(0.2176)) / 2, 0.2176, 0.0, {"lattice 2x1", "lattice 4x2", "path BL-T-BR"},
+     float(theory.stress_ratio_min(0.2176))),
+    (math.tan(theory.alpha_mc(0.2176)) / 1.5, 0.2176, 0.0, {"lattice 3x2"}, float(theory.stress_ratio_min(0.2176))),
+    (1.0, 0.226, 0.12, {"X"}, float(theory.x_stress_ratio(1.0, 0.226))),
+    (1.25, 0.226, 0.12, {"X"}, float(theory.x_stress_ratio(1.25, 0.226))),
+    (1.6, 0.226, 0.12, {"X"}, float(theory.x_stress_ratio(1.6, 0.226))),
+]
+
+
+@pytest.mark.parametrize("aspect,mu,mu_w,members,s_ref", REFERENCE)
+def test_optimum_classes_against_closed_forms_and_without_the_screens(aspect, mu, mu_w, members, s_ref):
+    """CLOSED FORMS: s_min(mu) at the exact frictionless ratios (the lattice whose angle is alpha_MC),
+    the paper's X curve s(beta) with frictional walls (the X is the unique optimum there).
+    SECOND METHOD: the same ranking with the screens off, every family through the NLP: the same
+    best class and s."""
+    sc = Scene.from_aspect(aspect, mu=mu, wall_friction=mu_w)
+    r = rank(sc, max_cells=4, max_reflections=2, progress=False, workers=2)
+    best = {r.configurations[i].family for i in r.classes[0].members}
+    assert members <= best
+    assert r.classes[0].stress_ratio == pytest.approx(s_ref, rel=1e-8)
+    if mu_w > 0:
+        assert r.optimum["unique"] and best == {"X"} and r.optimum["margin"] > 1e-4
+    full = rank(sc, max_cells=4, max_reflections=2, progress=False, workers=2, screen=False)
+    assert {full.configurations[i].family for i in full.classes[0].members} == best
+    assert full.classes[0].stress_ratio == pytest.approx(r.classes[0].stress_ratio, rel=1e-10)
+
+
+def test_irrational_ratio_best_is_the_closed_form_lattice_minimum_or_below():
+    """tan(alpha_MC)/tan(beta) = sqrt(2): no lattice reaches alpha_MC. CLOSED FORM: the best lattice
+    with q, r <= 4 is min over q/r of e_d(atan(q/r tan(beta))); the optimum is that or below it, and
+    never below the paper's s_min (the lower bound of every layout with frictionless walls)."""
+    mu = 0.2176
+    t = math.tan(theory.alpha_mc(mu)) / math.sqrt(2)
+    sc = Scene.from_aspect(t, mu=mu)
+    r = rank(sc, max_cells=4, max_reflections=2, progress=False, workers=2)
+    lat = min(theory.diagonal_dissipation(math.atan(q / k * t), mu)
+              for q in range(1, 5) for k in range(1, 5) if math.atan(q / k * t) > math.atan(mu))
+    lattices = [c for c in r.configurations if c.family.startswith("lattice")]
+    assert lattices[0].dissipation == pytest.approx(lat, rel=1e-8)
+    assert r.classes[0].dissipation <= lat * (1 + 1e-9)
+    assert r.classes[0].stress_ratio >= float(theory.stress_ratio_min(mu)) * (1 - 1e-9)
+
+
+def test_folded_wall_sequences_are_not_realizable_brute_force():
+    """The class: every vertex reflects the band (families.paths.reflection_directions). BRUTE FORCE
+    for the sequences left out (folding back at a wall), up to two reflections, in frictionless and
+    frictional scenes: the evaluator finds no grid point where the layout is realizable with every
+    segment sliding. (This is the evidence that leaving them out loses no layout there.)"""
+    walls4 = ("bottom", "right", "top", "left")
+    folded = []
+    for k in (1, 2):
+        for start, end in itertools.product(("BL", "BR", "TL", "TR"), repeat=2):
+            for ws in itertools.product(walls4, repeat=k):
+                try:
+                    path_family(ws, start, end)
+                except ValueError as exc:
+                    if "folds back" in str(exc):
+                        folded.append(path_family(ws, start, end, folded=True))
+    assert len(folded) > 20
+    n_eval = 0
+    for sc in (Scene.from_aspect(0.6, mu=0.2176), Scene.from_aspect(1.3, mu=0.226, wall_friction=0.12)):
+        for fam in folded:
+            for th in _grid(fam, 7):
+                try:
+                    ev = evaluate(sc, fam.configuration(th, sc.box))
+                except ConfigurationError:
+                    continue
+                n_eval += 1
+                if ev.realizable:
+                    assert np.any(np.abs(ev.segment_slip) <= 1e-8 * sc.box.size), (fam.name, th)
+    assert n_eval > 500
+
+
+def test_path_counts_table_is_a_recount():
+    """RECOUNT: the table the size estimate uses is what the generator makes."""
+    for k in range(0, 6):
+        paths = list(reflecting_paths(k))
+        assert PATH_COUNTS[k] == (len(paths), sum(1 for p in paths if dict(p.meta)["start"] is not None and p.n_params))
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["--workers", "0"], "--workers"), (["--workers", "-2"], "--workers"),
+    (["--max-cells", "17"], "--max-cells"), (["--max-reflections", "8"], "--max-reflections"),
+    (["--retries", "-1"], "--retries"),
+])
+def test_rank_bad_limits_exit_2_with_one_line(argv, needle, capsys):
+    code = main(["rank", "--aspect", "0.6", "--mu", "0.2176"] + argv)
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and needle in err
