@@ -18,7 +18,7 @@ from sbopt.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[1]
 EXCERPT = ROOT / "tests" / "data" / "lammps_excerpt.dump"
-KEYS = {"angle_deg", "angle_err_deg", "width", "n_points"}
+KEYS = {"angle_deg", "angle_err_deg", "width", "n_points", "quality", "kernel", "segment", "spacing", "frames"}
 HARNESS = """
 import argparse, json, sys
 from sbopt.detection.command import add_parser
@@ -49,7 +49,7 @@ def diag_npz(tmp_path_factory):
 def test_run_on_a_grid(diag_npz, tmp_path):
     path, expected = diag_npz
     out = run(_parse(["detect", str(path), "--segment", "0.25", "--out", str(tmp_path)]))
-    assert set(out) == KEYS
+    assert KEYS <= set(out)
     assert out["angle_deg"] == pytest.approx(expected, abs=0.5)
     json.dumps(out)
     for name in ("diag_intensity.png", "diag_correlation.png"):
@@ -58,7 +58,7 @@ def test_run_on_a_grid(diag_npz, tmp_path):
 
 def test_run_on_lammps_excerpt(tmp_path):
     out = run(_parse(["detect", str(EXCERPT), "--segment", "6", "--kernel", "1.5", "--out", str(tmp_path)]))
-    assert set(out) == KEYS and 0 <= out["angle_deg"] <= 90 and out["n_points"] > 0
+    assert KEYS <= set(out) and 0 <= out["angle_deg"] <= 90 and out["n_points"] > 0
 
 
 @pytest.mark.parametrize("argv, word", [

@@ -35,7 +35,8 @@ def test_diagonal(lx, ly):
     doms, expected = diagonal(lx, ly)
     r = detect(_field(doms, lx, ly), segment=0.15)
     assert r.angle_deg == pytest.approx(expected, abs=0.5)
-    assert 0 < r.angle_err_deg < 0.5 and r.n_points > 0
+    # the 2-sigma bar covers the truth and stays informative
+    assert abs(r.angle_deg - expected) <= 2 * r.angle_err_deg < 4.0 and r.n_points > 0
 
 
 @pytest.mark.parametrize("lx, ly", [(1.5, 1.0), (1.0, 1.5)])
@@ -77,13 +78,35 @@ def test_correlated_noise_alone_has_no_direction():
     assert np.nanmax(v) / np.nanmin(v) < 1.5
 
 
-def test_white_noise_prefers_the_grid_axes():
-    """Known limitation (docs/detection.md): np.gradient correlates white-noise I along the axes."""
-    rng = np.random.default_rng(0)
-    x = y = np.linspace(0, 1, 64)
-    f = VelocityField(x, y, rng.normal(size=(4, 64, 64)), rng.normal(size=(4, 64, 64)))
-    v = segment_correlation(f, 0.1, step_deg=5.0).folded_values
-    assert v[0] > 3 * np.median(v) and v[-1] > 3 * np.median(v)
+@pytest.mark.parametrize("seed", [0, 1])
+def test_pure_noise_gives_a_flat_correlation(seed):
+    """White noise has no direction: with the default pipeline (Gaussian derivatives, dithered bilinear
+    segment test, edge margin) C_I(alpha) is constant within its bootstrap error. Independent truth:
+    isotropy of white noise (|grad v|^2 is rotation invariant). chi^2 per angle of the deviations from
+    the weighted mean is O(1) (the bootstrap errors of neighbouring angles are correlated, so the
+    bound is loose), and no angle, in particular none of 0, 45, 90, deviates by more than 3.5 sigma.
+    """
+    from sbopt.detection.bootstrap import bootstrap
+
+    rng = np.random.default_rng(seed)
+    n = 128
+    x = y = np.arange(n) * 1.0
+    f = VelocityField(x, y, rng.normal(size=(4, n, n)), rng.normal(size=(4, n, n)))
+    c = segment_correlation(f, 6.0, step_deg=5.0, kernel=2.0, tiles=(4, 4), seed=seed)
+    e = bootstrap(c, 200, seed=seed).value_err
+    v = c.folded_values
+    z = (v - np.average(v, weights=e**-2)) / e
+    assert np.all(np.isfinite(z))
+    assert np.mean(z**2) < 2.0
+    assert np.max(np.abs(z)) < 3.5
+
+
+def test_default_detection_of_pure_noise_is_not_clear():
+    rng = np.random.default_rng(3)
+    x, y = np.arange(100) * 0.01, np.arange(80) * 0.01
+    f = VelocityField(x, y, rng.normal(size=(3, 80, 100)), rng.normal(size=(3, 80, 100)))
+    r = detect(f, 0.06, width=False, n_boot=100)
+    assert r.quality in ("none", "weak", "multiple")
 
 
 def _reference_sums(i2, dx, dy, seg, theta):
@@ -115,7 +138,7 @@ def test_vectorised_sums_match_the_definition():
     rng = np.random.default_rng(11)
     i2 = rng.random((14, 17)) ** 3
     dx, dy, seg = 0.1, 0.13, 0.437  # no test point exactly half-way between cells (rounding ties)
-    c = accumulate_correlation([i2[None]], dx, dy, seg, step_deg=15.0, normalize=False)
+    c = accumulate_correlation([i2[None]], dx, dy, seg, step_deg=15.0, normalize=False, mask="nearest")
     for k, a in enumerate(c.angles_deg):
         s, n, starts = _reference_sums(i2, dx, dy, seg, math.radians(a))
         assert c.sums[0, k] == pytest.approx(s, rel=1e-12, abs=1e-15)
@@ -127,8 +150,8 @@ def test_folding_mirror_symmetry():
     doms, _ = diagonal(1.0, 1.0)
     f = _field(doms, 1.0, 1.0, n=48)
     i_arr = shear_intensity(f)
-    a = correlation_from_intensity(i_arr, f.x, f.y, 0.2, step_deg=5.0)
-    b = correlation_from_intensity(i_arr[..., ::-1], f.x, f.y, 0.2, step_deg=5.0)
+    a = correlation_from_intensity(i_arr, f.x, f.y, 0.2, step_deg=5.0, dither=False)
+    b = correlation_from_intensity(i_arr[..., ::-1], f.x, f.y, 0.2, step_deg=5.0, dither=False)
     assert np.allclose(a.values[1:], b.values[1:][::-1], rtol=1e-9, equal_nan=True)
     assert np.allclose(a.folded_values, b.folded_values, rtol=1e-9, equal_nan=True)
 
@@ -136,7 +159,7 @@ def test_folding_mirror_symmetry():
 def test_linear_mask_gives_the_same_peak():
     doms, expected = diagonal(2.0, 1.0)
     f = _field(doms, 2.0, 1.0, n=64)
-    near = detect(f, 0.15, width=False)
+    near = detect(f, 0.15, width=False, mask="nearest")
     lin = detect(f, 0.15, width=False, mask="linear")
     assert lin.angle_deg == pytest.approx(near.angle_deg, abs=0.3)
     assert lin.angle_deg == pytest.approx(expected, abs=0.5)

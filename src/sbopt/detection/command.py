@@ -1,14 +1,12 @@
-"""The ``sbopt detect`` command: ``sbopt detect FILE --segment L [--kernel W]``.
+"""The ``sbopt detect`` command: ``sbopt detect FILE [FILE ...] --segment L [--kernel W] [--types T]``.
 
-Reads a gridded field (``.npz``) or particle data (CSV, ``.npz``, LAMMPS text
-dump), coarse-grains particles with a Gaussian kernel, computes ``C_I`` and
-prints (through the lead's ``cli.py``) the JSON
-``{"angle_deg", "angle_err_deg", "width", "n_points"}``; writes the intensity map
-and the ``C_I(alpha)`` curve as PNG figures into ``--out``.
-
-``cli.py`` wires it: ``add_parser(subparsers)`` registers ``detect`` with
-``set_defaults(func=run)``; ``run(args)`` returns the JSON-able dict and raises
-:class:`sbopt.errors.InputError` on bad input.
+Argument handling only; the work is in the library (:func:`sbopt.detection.detect.detect`,
+:func:`~sbopt.detection.detect.detect_samples` for gridded fields,
+:func:`sbopt.detection.stream.detect_frames` / :func:`~sbopt.detection.stream.detect_runs`
+for particle files, streamed frame by frame). Several files form an ensemble.
+``run(args)`` returns the JSON-able dict of :meth:`DetectionResult.to_json` and raises
+:class:`sbopt.errors.InputError` on bad input; figures are written only with ``--out``.
+``cli.py`` wires it: ``add_parser(subparsers)`` registers ``detect``.
 """
 
 from __future__ import annotations
@@ -19,47 +17,62 @@ from pathlib import Path
 
 import numpy as np
 
-from sbopt.detection.detect import DetectionResult, detect
+from sbopt.detection.detect import DetectionResult, detect, detect_samples
+from sbopt.detection.dumps import iter_lammps_frames, iter_table_frames, sniff_format
 from sbopt.detection.fields import FieldError, VelocityField, is_grid_npz, load_field_npz
 from sbopt.detection.intensity import shear_intensity
-from sbopt.detection.particles import (
-    ParticleError,
-    Particles,
-    coarse_grain,
-    coarse_grain_each,
-    read_lammps_dump,
-    read_particles_csv,
-    read_particles_npz,
-)
+from sbopt.detection.particles import ParticleError, Particles, read_particles_csv, read_particles_npz
+from sbopt.detection.stream import detect_frames, detect_runs
 from sbopt.errors import InputError
 
-__all__ = ["add_parser", "run", "load_input", "parse_snapshots", "write_figures"]
+__all__ = ["add_parser", "run", "analyse", "load_input", "parse_snapshots", "parse_types", "write_figures"]
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register the ``detect`` sub-command on an ``argparse`` sub-parsers object."""
     p = subparsers.add_parser(
         "detect",
-        help="detect the shear-band angle and width in a velocity field or particle data",
+        help="detect the shear-band angle and width in velocity fields or particle data",
         description="Segment angular correlation C_I of the shear intensity |grad v|^2 "
-        "(Gaussian fit of its peak), band angle folded into (0, 90] degrees.",
+        "(Gaussian fit of its peak), band angle folded into [0, 90] degrees, bootstrap error and a "
+        "quality verdict. Several files: an ensemble (C_I averaged over all their snapshots).",
     )
-    p.add_argument("file", help="input: gridded .npz (x, y, vx, vy), particle .npz/.csv, or LAMMPS text dump")
+    p.add_argument("file", nargs="+", help="input(s): gridded .npz (x, y, vx, vy), particle .npz/.csv, "
+                   "LAMMPS/LIGGGHTS dump (plain or .gz), YADE/LIGGGHTS text table; several files: one sample each")
     p.add_argument("--segment", type=float, required=True, help="segment length L (units of the data)")
     p.add_argument("--kernel", type=float, default=None,
-                   help="Gaussian coarse-graining width W (standard deviation, units of the data; "
-                   "particle data only; default: the mean particle diameter)")
+                   help="Gaussian smoothing width W (standard deviation, units of the data). Particles: the "
+                   "coarse-graining kernel (default: the mean particle diameter). Grids: smoothing before "
+                   "differentiation (default: chosen from the noise level; 0: none)")
     p.add_argument("--spacing", type=float, default=None, help="coarse-graining grid spacing (default W/2)")
     p.add_argument("--box", type=float, nargs=4, metavar=("X0", "X1", "Y0", "Y1"), default=None,
                    help="box of the particle data (default: each frame's particle extent)")
-    p.add_argument("--format", choices=("auto", "npz", "csv", "lammps"), default="auto", help="input format")
+    p.add_argument("--types", default=None,
+                   help="particle types to keep, comma-separated integers (e.g. 1,2: drops wall particles)")
+    p.add_argument("--format", choices=("auto", "npz", "csv", "lammps", "table"), default="auto",
+                   help="input format (table: YADE/LIGGGHTS text export with a header line)")
     p.add_argument("--snapshots", default=None, help="snapshot selection START:STOP[:STEP] (python slice)")
     p.add_argument("--step", type=float, default=1.0, help="angle step in degrees (divides 180; default 1)")
-    p.add_argument("--out", default=".", help="directory for the figures (default: current directory)")
-    p.add_argument("--no-figures", action="store_true", help="do not write figures")
+    p.add_argument("--bootstrap", type=int, default=200, help="bootstrap replicates of the error (default 200)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap and the sub-cell dither")
+    p.add_argument("--out", default=None, help="directory for the figures (default: no figures)")
+    p.add_argument("--no-figures", action="store_true", help="do not write figures (also without --out)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
     return p
+
+
+def parse_types(text: str | None):
+    """``"1,2"`` -> ``{1, 2}``; None -> None (all types)."""
+    if text is None:
+        return None
+    try:
+        out = {int(t) for t in text.split(",") if t.strip()}
+    except ValueError:
+        raise InputError(f"--types must be comma-separated integers (e.g. 1,2), got {text!r}") from None
+    if not out:
+        raise InputError(f"--types must name at least one type, got {text!r}")
+    return out
 
 
 def parse_snapshots(text: str | None):
@@ -85,21 +98,22 @@ def _format(path: Path, fmt: str) -> str:
         return "npz"
     if suf == ".csv":
         return "csv"
-    try:
-        with open(path, encoding="utf-8", errors="replace") as fh:
-            first = fh.readline()
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
-    if first.startswith("ITEM: TIMESTEP"):
-        return "lammps"
-    raise InputError(f"{path}: cannot tell the format; use --format npz, csv or lammps")
+    sniffed = sniff_format(path)
+    if sniffed is None:
+        raise InputError(f"{path}: cannot tell the format; use --format npz, csv, lammps or table")
+    return sniffed
 
 
-def load_input(path, fmt: str = "auto"):
-    """A :class:`VelocityField` (gridded ``.npz``) or :class:`Particles` from a file."""
+def _check_file(path) -> Path:
     path = Path(path)
     if not path.is_file():
         raise InputError(f"FILE {path}: no such file")
+    return path
+
+
+def load_input(path, fmt: str = "auto", types=None):
+    """A :class:`VelocityField` (gridded ``.npz``) or :class:`Particles` from a file (all frames in memory)."""
+    path = _check_file(path)
     fmt = _format(path, fmt)
     if fmt == "npz":
         try:
@@ -110,83 +124,152 @@ def load_input(path, fmt: str = "auto"):
         return load_field_npz(path) if grid else read_particles_npz(path)
     if fmt == "csv":
         return read_particles_csv(path)
-    return read_lammps_dump(path)
+    return Particles(tuple(stream_input(path, fmt, types)))
 
 
-def _fields(data, args) -> list[VelocityField]:
-    sel = parse_snapshots(getattr(args, "snapshots", None))
-    if isinstance(data, VelocityField):
+def stream_input(path, fmt: str, types=None):
+    """Frames of a DEM text file, one at a time (``fmt``: ``lammps`` or ``table``)."""
+    if fmt == "lammps":
+        return iter_lammps_frames(path, types)
+    return iter_table_frames(path, types)
+
+
+def _select(frames, sel):
+    """The frames of an iterator picked by a slice or index list (``--snapshots``), lazily for a slice."""
+    if isinstance(sel, slice):
+        if sel.step is not None and sel.step < 0 or (sel.start or 0) < 0 or (sel.stop or 0) < 0:
+            frames = list(frames)
+            yield from (frames[i] for i in range(len(frames))[sel])
+            return
+        import itertools
+
+        yield from itertools.islice(frames, sel.start, sel.stop, sel.step)
+        return
+    frames = list(frames)
+    for i in sel:
         try:
-            return [data.snapshots(sel)]
+            yield frames[i]
         except IndexError:
-            raise FieldError(f"--snapshots {args.snapshots!r} is out of range (the field has {data.nt})") from None
+            raise ParticleError(f"--snapshots {i} is out of range (the data has {len(frames)} frame(s))") from None
+
+
+def _grid_fields(field: VelocityField, args) -> VelocityField:
+    sel = parse_snapshots(getattr(args, "snapshots", None))
     try:
-        data = data.select(sel)
+        return field.snapshots(sel)
     except IndexError:
-        raise ParticleError(f"--snapshots {args.snapshots!r} is out of range (the data has {data.nt})") from None
-    kernel = args.kernel
-    if kernel is None:
-        kernel = data.mean_diameter
-        if kernel is None:
-            raise ParticleError("--kernel is required for particle data without radii")
-    if not (math.isfinite(kernel) and kernel > 0):
-        raise ParticleError(f"--kernel must be a finite length > 0, got {kernel!r}")
-    spacing = getattr(args, "spacing", None)
-    if spacing is not None and not (math.isfinite(spacing) and spacing > 0):
-        raise ParticleError(f"--spacing must be a finite length > 0, got {spacing!r}")
+        raise FieldError(f"--snapshots {args.snapshots!r} is out of range (the field has {field.nt})") from None
+
+
+def _frames(path: Path, args):
+    """The selected frames of one particle file (streamed for DEM text files)."""
+    fmt = _format(path, getattr(args, "format", "auto"))
+    types = parse_types(getattr(args, "types", None))
+    if fmt in ("lammps", "table"):
+        frames = stream_input(path, fmt, types)
+        box = None
+    else:
+        if types is not None:
+            raise InputError("--types applies to LAMMPS/LIGGGHTS dumps and YADE/LIGGGHTS tables (a type column)")
+        data = load_input(path, fmt)
+        if isinstance(data, VelocityField):
+            raise InputError(f"{path}: a gridded field cannot be mixed with particle files")
+        frames, box = data.frames, data.box
+    return _select(frames, parse_snapshots(getattr(args, "snapshots", None))), box
+
+
+def _empty_guard(frames):
+    n = 0
+    for f in frames:
+        n += 1
+        yield f
+    if n == 0:
+        raise ParticleError("--snapshots selects no frame")
+
+
+def _common(args) -> dict:
+    return {"step_deg": getattr(args, "step", 1.0), "n_boot": getattr(args, "bootstrap", 200),
+            "seed": getattr(args, "seed", 0),
+            "progress": False if getattr(args, "no_progress", False) else None}
+
+
+def analyse(args) -> tuple[DetectionResult, VelocityField | None]:
+    """Run the detection for parsed ``args``: the result, and a field for the figures (gridded input)."""
+    paths = [_check_file(p) for p in (args.file if isinstance(args.file, (list, tuple)) else [args.file])]
+    kw = _common(args)
+    if kw["n_boot"] < 2:
+        raise InputError(f"--bootstrap must be an integer >= 2, got {kw['n_boot']}")
+    grids = [_format(p, getattr(args, "format", "auto")) == "npz" and _is_grid(p) for p in paths]
+    if any(grids):
+        if not all(grids):
+            raise InputError("FILE: gridded fields (.npz x, y, vx, vy) cannot be mixed with particle files")
+        fields = [_grid_fields(load_field_npz(p), args) for p in paths]
+        res = detect_samples(fields, args.segment, kernel=args.kernel, **kw) if len(fields) > 1 \
+            else detect(fields[0], args.segment, kernel=args.kernel, **kw)
+        return res, fields[0]
     box = getattr(args, "box", None)
-    if box is not None:
-        return [coarse_grain(Particles(data.frames, tuple(box)), kernel, spacing)]
-    if data.box is not None:
-        return [coarse_grain(data, kernel, spacing)]
-    return coarse_grain_each(data, kernel, spacing)
+    runs = []
+    for p in paths:
+        frames, file_box = _frames(p, args)
+        runs.append((_empty_guard(frames), tuple(box) if box is not None else file_box))
+    opts = {"kernel": args.kernel, "spacing": getattr(args, "spacing", None), **kw}
+    if len(runs) == 1:
+        return detect_frames(runs[0][0], args.segment, box=runs[0][1], **opts), None
+    return detect_runs((r[0] for r in runs), args.segment, box=box, **opts), None
 
 
-def write_figures(result: DetectionResult, field: VelocityField, out: Path, stem: str) -> list[Path]:
-    """``<stem>_intensity.png`` (mean ``I`` over the snapshots) and ``<stem>_correlation.png``."""
-    import matplotlib
+def _is_grid(path: Path) -> bool:
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return is_grid_npz(data)
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{path}: cannot read as .npz ({exc})") from None
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+
+def write_figures(result: DetectionResult, field: VelocityField | None, out: Path, stem: str) -> list[Path]:
+    """``<stem>_correlation.png`` and, for gridded input, ``<stem>_intensity.png`` (mean ``I``)."""
+    from matplotlib.figure import Figure
 
     out.mkdir(parents=True, exist_ok=True)
-    paths = [out / f"{stem}_intensity.png", out / f"{stem}_correlation.png"]
-    i_mean = shear_intensity(field.snapshots(slice(0, min(field.nt, 50)))).mean(axis=0)
-    fig, ax = plt.subplots(figsize=(5, 5 * field.ny / field.nx + 0.5))
-    x0, x1, y0, y1 = field.extent
-    im = ax.imshow(i_mean, origin="lower", extent=(x0, x1, y0, y1), cmap="magma", aspect="equal")
-    fig.colorbar(im, ax=ax, label=r"$I_{vg}=|\nabla v|^2$")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
-    ax.set_title(f"local shear intensity (mean of {min(field.nt, 50)} snapshot(s))")
-    fig.tight_layout()
-    fig.savefig(paths[0], dpi=110)
-    plt.close(fig)
-
+    paths = []
+    if field is not None:
+        kern = result.kernel.kernel if result.kernel and result.kernel.source != "coarse graining" else 0.0
+        i_mean = shear_intensity(field.snapshots(slice(0, min(field.nt, 50))), kern).mean(axis=0)
+        fig = Figure(figsize=(5, 5 * field.ny / field.nx + 0.5))
+        ax = fig.subplots()
+        x0, x1, y0, y1 = field.extent
+        im = ax.imshow(i_mean, origin="lower", extent=(x0, x1, y0, y1), cmap="magma", aspect="equal")
+        fig.colorbar(im, ax=ax, label=r"$I_{vg}=|\nabla v|^2$")
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
+        ax.set_title(f"local shear intensity (mean of {min(field.nt, 50)} snapshot(s))")
+        fig.tight_layout()
+        paths.append(out / f"{stem}_intensity.png")
+        fig.savefig(paths[-1], dpi=110)
     c = result.curve
-    fig, ax = plt.subplots(figsize=(5.5, 4))
+    fig = Figure(figsize=(5.5, 4))
+    ax = fig.subplots()
     ax.plot(c.folded_angles_deg, c.folded_values, "+", label=f"$C_I$, l = {c.segment:g}")
     f = result.fit
     if f.fit_ok:
         a = np.linspace(0, 90, 361)
         ax.plot(a, f.model(a), "-",
-                label=f"Gaussian fit: {f.angle_deg:.2f} $\\pm$ {result.angle_err_deg:.2f}$^\\circ$")
+                label=f"fit: {f.angle_deg:.2f} $\\pm$ {result.angle_err_deg:.2f}$^\\circ$ ({result.quality})")
     ax.set_xlabel(r"$\alpha$ (degrees, $\alpha$ and $180^\circ-\alpha$ folded)")
     ax.set_ylabel(r"$C_I(\alpha, l)$")
     ax.set_xlim(0, 90)
     ax.legend()
     fig.tight_layout()
-    fig.savefig(paths[1], dpi=110)
-    plt.close(fig)
+    paths.append(out / f"{stem}_correlation.png")
+    fig.savefig(paths[-1], dpi=110)
     return paths
 
 
 def run(args) -> dict:
-    """Run ``detect`` for parsed ``args``; return ``{"angle_deg", "angle_err_deg", "width", "n_points"}``."""
-    data = load_input(args.file, getattr(args, "format", "auto"))
-    fields = _fields(data, args)
-    res = detect(fields, args.segment, step_deg=getattr(args, "step", 1.0),
-                 progress=False if getattr(args, "no_progress", False) else None)
-    if not getattr(args, "no_figures", False):
-        write_figures(res, fields[0], Path(getattr(args, "out", ".")), Path(args.file).stem)
+    """Run ``detect`` for parsed ``args``; return the JSON-able dict (see :meth:`DetectionResult.to_json`)."""
+    res, field = analyse(args)
+    out = getattr(args, "out", None)
+    if out is not None and not getattr(args, "no_figures", False):
+        files = args.file if isinstance(args.file, (list, tuple)) else [args.file]
+        write_figures(res, field, Path(out), Path(files[0]).stem)
     return res.to_json()

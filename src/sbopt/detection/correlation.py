@@ -60,6 +60,7 @@ from typing import Iterable
 
 import numpy as np
 
+from sbopt.detection.budget import check_bytes
 from sbopt.detection.fields import VelocityField
 from sbopt.detection.intensity import intensity_from_arrays
 from sbopt.errors import InputError
@@ -73,6 +74,8 @@ __all__ = [
     "admissible_mask",
     "combine",
     "check_segment",
+    "tile_grid",
+    "edge_margin",
 ]
 
 
@@ -132,10 +135,34 @@ class CorrelationCurve:
     starts: np.ndarray
     segment: float
     average: str = "all"
+    block_sample: np.ndarray | None = None
+    block_snapshot: np.ndarray | None = None
+    block_tile: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if self.average not in ("all", "admissible"):
             raise DetectionError(f"average must be 'all' or 'admissible', got {self.average!r}")
+        nb = np.shape(self.sums)[0]
+        defaults = {"block_sample": np.zeros(nb, int), "block_snapshot": np.arange(nb), "block_tile": np.zeros(nb, int)}
+        for name, default in defaults.items():
+            v = getattr(self, name)
+            v = default if v is None else np.asarray(v, dtype=int)
+            if v.shape != (nb,):
+                raise DetectionError(f"CorrelationCurve.{name} must have one label per block ({nb}), got {v.shape}")
+            object.__setattr__(self, name, v)
+
+    @property
+    def n_samples(self) -> int:
+        return int(np.unique(self.block_sample).size)
+
+    @property
+    def n_snapshots(self) -> int:
+        """Distinct ``(sample, snapshot)`` pairs."""
+        return int(np.unique(np.stack([self.block_sample, self.block_snapshot]), axis=1).shape[1])
+
+    @property
+    def n_tiles(self) -> int:
+        return int(np.unique(self.block_tile).size)
 
     def _den(self, fold: bool, blocks: bool = False) -> np.ndarray:
         d = self.starts if self.average == "all" else self.counts
@@ -193,8 +220,13 @@ def _ratio(s: np.ndarray, n: np.ndarray) -> np.ndarray:
         return np.where(n > 0, s / np.maximum(n, 1), np.nan)
 
 
-def combine(curves: Iterable[CorrelationCurve]) -> CorrelationCurve:
-    """Pool several curves (samples) with the same angles and segment: the blocks are stacked."""
+def combine(curves: Iterable[CorrelationCurve], samples: bool = False) -> CorrelationCurve:
+    """Pool several curves with the same angles and segment: the blocks are stacked.
+
+    ``samples=False``: the curves are more snapshots of one sample (their snapshot
+    labels are renumbered to stay distinct); ``samples=True``: each curve is a sample
+    of its own (an ensemble of runs), labelled ``0, 1, ...`` in order.
+    """
     curves = list(curves)
     if not curves:
         raise DetectionError("combine needs at least one correlation curve")
@@ -203,6 +235,16 @@ def combine(curves: Iterable[CorrelationCurve]) -> CorrelationCurve:
         if (c.angles_deg.shape != a0.shape or not np.allclose(c.angles_deg, a0) or c.segment != l0
                 or c.average != curves[0].average):
             raise DetectionError("combine: the curves must share the angles, the segment length and the average")
+    smp, snap, off_s, off_t = [], [], 0, 0
+    for c in curves:
+        if samples:
+            smp.append(c.block_sample + off_s)
+            snap.append(c.block_snapshot)
+            off_s += int(c.block_sample.max()) + 1
+        else:
+            smp.append(c.block_sample)
+            snap.append(c.block_snapshot + off_t)
+            off_t += int(c.block_snapshot.max()) + 1
     return CorrelationCurve(
         a0,
         np.concatenate([c.sums for c in curves]),
@@ -210,6 +252,9 @@ def combine(curves: Iterable[CorrelationCurve]) -> CorrelationCurve:
         np.concatenate([c.starts for c in curves]),
         l0,
         curves[0].average,
+        np.concatenate(smp),
+        np.concatenate(snap),
+        np.concatenate([c.block_tile for c in curves]),
     )
 
 
@@ -222,13 +267,15 @@ class _Offsets:
     end: tuple  # float offset (oy, ox) of the end point
     lo: tuple  # minimal integer offsets (oy, ox) over all points and bilinear corners
     hi: tuple
+    start: tuple = (0.0, 0.0)  # float offset (oy, ox) of the start point (the sub-cell shift)
 
 
-def _offsets(theta: float, segment: float, dx: float, dy: float) -> _Offsets:
+def _offsets(theta: float, segment: float, dx: float, dy: float, shift=(0.0, 0.0)) -> _Offsets:
+    """Test points of one angle; ``shift = (sy, sx)`` (cells, in ``[0, 1)``) moves the whole segment."""
     n_s = int(math.ceil(segment / min(dx, dy))) + 1
     t = np.linspace(0.0, 1.0, n_s)
-    ox = t * segment * math.cos(theta) / dx
-    oy = t * segment * math.sin(theta) / dy
+    ox = shift[1] + t * segment * math.cos(theta) / dx
+    oy = shift[0] + t * segment * math.sin(theta) / dy
     # snap round-off so that exact grid offsets stay exact (cos(pi/2) is 6e-17, not 0)
     ox = np.where(np.abs(ox - np.round(ox)) < 1e-9, np.round(ox), ox)
     oy = np.where(np.abs(oy - np.round(oy)) < 1e-9, np.round(oy), oy)
@@ -238,7 +285,8 @@ def _offsets(theta: float, segment: float, dx: float, dy: float) -> _Offsets:
     corners_x = np.concatenate([fl_x, fl_x + (ox > fl_x)])
     lo = (int(min(corners_y.min(), 0)), int(min(corners_x.min(), 0)))
     hi = (int(max(corners_y.max(), 0)), int(max(corners_x.max(), 0)))
-    return _Offsets(tuple(near), tuple(zip(oy.tolist(), ox.tolist())), (float(oy[-1]), float(ox[-1])), lo, hi)
+    return _Offsets(tuple(near), tuple(zip(oy.tolist(), ox.tolist())), (float(oy[-1]), float(ox[-1])), lo, hi,
+                    (float(oy[0]), float(ox[0])))
 
 
 def _region(off: _Offsets, ny: int, nx: int):
@@ -308,22 +356,58 @@ def admissible_mask(intensity: np.ndarray, dx: float, dy: float, segment: float,
     return out
 
 
+def tile_grid(lx: float, ly: float, segment: float, max_tiles: int = 8) -> tuple[int, int]:
+    """Spatial blocks for the bootstrap: tiles at least ``2 segment`` wide, at most ``max_tiles`` a side."""
+    return (int(min(max_tiles, max(1, math.floor(ly / (2.0 * segment))))),
+            int(min(max_tiles, max(1, math.floor(lx / (2.0 * segment))))))
+
+
+def _tile_labels(ny: int, nx: int, tiles) -> np.ndarray:
+    ty, tx = tiles
+    rows = np.minimum(np.arange(ny) * ty // ny, ty - 1)
+    cols = np.minimum(np.arange(nx) * tx // nx, tx - 1)
+    return rows[:, None] * tx + cols[None, :]
+
+
+def _block_sums(val: np.ndarray, m: np.ndarray, lab: np.ndarray | None, nb: int):
+    """Per-(snapshot, tile) sums of ``val`` where ``m`` and counts of ``m``; ``lab``: tile labels."""
+    if lab is None:
+        return (np.sum(val, axis=(-2, -1), where=m, dtype=np.float64),
+                np.count_nonzero(m, axis=(-2, -1)).astype(float))
+    ntl = nb // m.shape[0]
+    full = (np.arange(m.shape[0])[:, None, None] * ntl + lab[None]).ravel()
+    mm = m.ravel()
+    return (np.bincount(full[mm], weights=val.ravel()[mm].astype(np.float64), minlength=nb),
+            np.bincount(full[mm], minlength=nb).astype(float))
+
+
 def accumulate_correlation(chunks: Iterable[np.ndarray], dx: float, dy: float, segment: float,
-                           step_deg: float = 1.0, normalize: bool = True, mask: str = "nearest",
+                           step_deg: float = 1.0, normalize: bool = True, mask: str = "linear",
                            progress: bool | None = None, total: int | None = None,
-                           average: str = "all") -> CorrelationCurve:
+                           average: str = "all", tiles=(1, 1), dither: bool | None = None,
+                           seed=0) -> CorrelationCurve:
     """``C_I`` sums and counts from an iterable of intensity chunks ``(m, ny, nx)``.
 
-    Each chunk is one block of :class:`CorrelationCurve`. ``segment`` is not
-    validated here (see :func:`check_segment`).
+    One block of :class:`CorrelationCurve` per snapshot and spatial tile (``tiles =
+    (ty, tx)`` tiles of the starting points). ``mask="linear"`` (default) samples ``I``
+    by bilinear interpolation along the segment; with ``dither`` (default: on for the
+    linear mask) each (snapshot chunk, angle) draws a random sub-cell shift of all its
+    segments (``seed``), so that no direction of the pixel lattice is favoured.
+    ``mask="nearest"`` is the fast, grid-biased test of nearest grid values.
+    ``segment`` is not validated here (see :func:`check_segment`).
     """
     if mask not in ("nearest", "linear"):
         raise DetectionError(f"mask must be 'nearest' or 'linear', got {mask!r}")
-    angles = _angles(step_deg)
-    offsets = [_offsets(math.radians(a), segment, dx, dy) for a in angles]
     if average not in ("all", "admissible"):
         raise DetectionError(f"average must be 'all' or 'admissible', got {average!r}")
-    sums, counts, starts = [], [], []
+    dither = (mask == "linear") if dither is None else bool(dither)
+    if dither and mask != "linear":
+        raise DetectionError("dither needs mask='linear' (random sub-cell offsets are interpolated)")
+    angles = _angles(step_deg)
+    rng = np.random.default_rng(seed)
+    base = [_offsets(math.radians(a), segment, dx, dy) for a in angles]
+    ntl = int(tiles[0]) * int(tiles[1])
+    sums, counts, starts, snap, tile = [], [], [], [], []
     if progress is None:
         progress = sys.stderr.isatty()
     it = chunks
@@ -331,33 +415,44 @@ def accumulate_correlation(chunks: Iterable[np.ndarray], dx: float, dy: float, s
         from tqdm import tqdm
 
         it = tqdm(chunks, total=total, desc="C_I", unit="chunk", file=sys.stderr)
+    t0 = 0
+    labels = None
     for chunk in it:
         i_arr = np.asarray(chunk)
         if i_arr.ndim == 2:
             i_arr = i_arr[None]
         i_arr, thr = _prepare(i_arr, normalize)
-        above = i_arr > thr
-        s_row = np.zeros(angles.size)
-        n_row = np.zeros(angles.size)
-        v_row = np.zeros(angles.size)
-        for k, off in enumerate(offsets):
-            reg = _region(off, i_arr.shape[-2], i_arr.shape[-1])
+        above = i_arr > thr if mask == "nearest" else None
+        m_s, ny, nx = i_arr.shape
+        if ntl > 1 and (labels is None or labels.shape != (ny, nx)):
+            labels = _tile_labels(ny, nx, tiles)
+        nb = m_s * ntl
+        s_blk, n_blk, v_blk = np.zeros((nb, angles.size)), np.zeros((nb, angles.size)), np.zeros((nb, angles.size))
+        for k, a in enumerate(angles):
+            off = _offsets(math.radians(a), segment, dx, dy, tuple(rng.random(2))) if dither else base[k]
+            reg = _region(off, ny, nx)
             if reg is None:
                 continue
-            v_row[k] = i_arr.shape[0] * (reg[1] - reg[0]) * (reg[3] - reg[2])
+            lab = None if ntl == 1 else labels[reg[0] : reg[1], reg[2] : reg[3]]
+            if lab is None:
+                v_blk[:, k] = (reg[1] - reg[0]) * (reg[3] - reg[2])
+            else:
+                v_blk[:, k] = np.tile(np.bincount(lab.ravel(), minlength=ntl), m_s)
             m = _mask(i_arr, above, off, reg, mask, thr)
-            n = np.count_nonzero(m)
-            if n == 0:
+            if not m.any():
                 continue
-            prod = _shift(i_arr, reg, 0, 0) * _bilinear(i_arr, reg, *off.end)
-            s_row[k] = float(np.sum(prod, where=m, dtype=np.float64))
-            n_row[k] = n
-        sums.append(s_row)
-        counts.append(n_row)
-        starts.append(v_row)
+            prod = _bilinear(i_arr, reg, *off.start) * _bilinear(i_arr, reg, *off.end)
+            s_blk[:, k], n_blk[:, k] = _block_sums(prod, m, lab, nb)
+        sums.append(s_blk)
+        counts.append(n_blk)
+        starts.append(v_blk)
+        snap.append(np.repeat(np.arange(t0, t0 + m_s), ntl))
+        tile.append(np.tile(np.arange(ntl), m_s))
+        t0 += m_s
     if not sums:
         raise DetectionError("no snapshots to correlate (empty input)")
-    return CorrelationCurve(angles, np.array(sums), np.array(counts), np.array(starts), float(segment), average)
+    return CorrelationCurve(angles, np.concatenate(sums), np.concatenate(counts), np.concatenate(starts),
+                            float(segment), average, None, np.concatenate(snap), np.concatenate(tile))
 
 
 def _chunk_size(chunk) -> int:
@@ -376,12 +471,26 @@ def correlation_from_intensity(intensity: np.ndarray, x: np.ndarray, y: np.ndarr
     dx, dy = (x[-1] - x[0]) / (x.size - 1), (y[-1] - y[0]) / (y.size - 1)
     seg = check_segment(segment, dx, dy, x[-1] - x[0], y[-1] - y[0])
     c = _chunk_size(chunk)
+    check_bytes(12 * 8.0 * min(c, i_arr.shape[0]) * x.size * y.size, "chunk",
+                "use fewer snapshots per chunk or a coarser grid")
     gen = (i_arr[s : s + c] for s in range(0, i_arr.shape[0], c))
     return accumulate_correlation(gen, dx, dy, seg, step_deg, total=-(-i_arr.shape[0] // c), **kw)
 
 
+def edge_margin(kernel: float, dx: float, dy: float) -> tuple[int, int]:
+    """Cells ``(my, mx)`` dropped at each edge after differentiation: ``ceil(3 W / h)``, 1 for ``W = 0``.
+
+    Near an edge the smoothing and the differences are one-sided (padded), which makes
+    ``I`` anisotropic there: a segment running along the edge layer would favour the
+    grid directions.
+    """
+    if kernel <= 0:
+        return 1, 1
+    return int(math.ceil(3.0 * kernel / dy)), int(math.ceil(3.0 * kernel / dx))
+
+
 def segment_correlation(field: VelocityField, segment: float, step_deg: float = 1.0, chunk: int = 8,
-                        **kw) -> CorrelationCurve:
+                        kernel: float = 0.0, **kw) -> CorrelationCurve:
     """``C_I(alpha, l)`` of a :class:`VelocityField`, intensity computed chunk by chunk.
 
     Parameters
@@ -392,15 +501,25 @@ def segment_correlation(field: VelocityField, segment: float, step_deg: float = 
     step_deg : float
         Angle step in degrees (must divide 180).
     chunk : int
-        Snapshots processed together (one block of the result); bounds the memory.
+        Snapshots processed together; bounds the memory (estimated first, refused if it cannot fit).
+    kernel : float
+        Gaussian smoothing before differentiation (units of the grid, 0: central differences).
     **kw
-        ``normalize``, ``mask``, ``progress``, ``average`` of :func:`accumulate_correlation`.
+        ``normalize``, ``mask``, ``progress``, ``average``, ``tiles``, ``dither``, ``seed`` of
+        :func:`accumulate_correlation`.
     """
+    my, mx = edge_margin(kernel, field.dx, field.dy)
+    if field.ny - 2 * my < 3 or field.nx - 2 * mx < 3:
+        raise DetectionError(f"kernel {kernel:g} is too wide for the grid: its edge margin ({mx} x {my} cells) "
+                             "leaves less than 3 x 3 grid points")
     x0, x1, y0, y1 = field.extent
-    seg = check_segment(segment, field.dx, field.dy, x1 - x0, y1 - y0)
+    seg = check_segment(segment, field.dx, field.dy, x1 - x0 - 2 * mx * field.dx, y1 - y0 - 2 * my * field.dy)
     c = _chunk_size(chunk)
+    check_bytes(12 * 8.0 * min(c, field.nt) * field.nx * field.ny, "chunk",
+                "use fewer snapshots per chunk or a coarser grid")
     gen = (
-        intensity_from_arrays(field.vx[s : s + c], field.vy[s : s + c], field.dx, field.dy)
+        intensity_from_arrays(field.vx[s : s + c], field.vy[s : s + c], field.dx, field.dy, kernel)
+        [..., my : field.ny - my, mx : field.nx - mx]
         for s in range(0, field.nt, c)
     )
     return accumulate_correlation(gen, field.dx, field.dy, seg, step_deg, total=-(-field.nt // c), **kw)

@@ -35,17 +35,46 @@ shear part and the vorticity part:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.ndimage import correlate1d
 
 from sbopt.detection.fields import VelocityField
 
 __all__ = ["velocity_gradient", "shear_intensity", "intensity_from_arrays", "IntensityParts", "decompose"]
 
 
-def _gradient(vx: np.ndarray, vy: np.ndarray, dx: float, dy: float):
-    """``(a, b, c, d) = (dvx/dx, dvy/dy, dvx/dy, dvy/dx)`` for arrays ``(..., ny, nx)``."""
+def _taps(s: float, order: int) -> np.ndarray:
+    """Sampled Gaussian of std ``s`` cells (sum 1) or its derivative (exact on linear data)."""
+    r = max(1, int(math.ceil(4.0 * s)))
+    u = np.arange(-r, r + 1, dtype=float)
+    g = np.exp(-0.5 * (u / s) ** 2)
+    if order == 0:
+        return g / g.sum()
+    d = -u * g
+    return d / -np.sum(u * d)  # correlation taps: sum_u d(u) * (a + b u) = b
+
+
+def _gauss_d(v: np.ndarray, h: float, axis: int, kernel: float, dx: float, dy: float) -> np.ndarray:
+    """Derivative of Gaussian along ``axis`` (-1: x, -2: y) of arrays ``(..., ny, nx)``."""
+    other = -2 if axis == -1 else -1
+    s_ax = kernel / (dx if axis == -1 else dy)
+    s_ot = kernel / (dy if axis == -1 else dx)
+    out = correlate1d(v, _taps(s_ax, 1), axis=axis, mode="nearest")
+    return correlate1d(out, _taps(s_ot, 0), axis=other, mode="nearest") / h
+
+
+def _gradient(vx: np.ndarray, vy: np.ndarray, dx: float, dy: float, kernel: float = 0.0):
+    """``(a, b, c, d) = (dvx/dx, dvy/dy, dvx/dy, dvy/dx)`` for arrays ``(..., ny, nx)``.
+
+    ``kernel > 0``: derivatives of a Gaussian of that standard deviation (units of the
+    grid; smoothing and differentiation in one isotropic step); ``0``: central differences.
+    """
+    if kernel > 0:
+        return (_gauss_d(vx, dx, -1, kernel, dx, dy), _gauss_d(vy, dy, -2, kernel, dx, dy),
+                _gauss_d(vx, dy, -2, kernel, dx, dy), _gauss_d(vy, dx, -1, kernel, dx, dy))
     a = np.gradient(vx, dx, axis=-1)
     c = np.gradient(vx, dy, axis=-2)
     d = np.gradient(vy, dx, axis=-1)
@@ -53,14 +82,19 @@ def _gradient(vx: np.ndarray, vy: np.ndarray, dx: float, dy: float):
     return a, b, c, d
 
 
-def velocity_gradient(field: VelocityField):
+def velocity_gradient(field: VelocityField, kernel: float = 0.0):
     """The four gradient components ``(dvx/dx, dvy/dy, dvx/dy, dvy/dx)``, each ``(nt, ny, nx)``."""
-    return _gradient(field.vx, field.vy, field.dx, field.dy)
+    return _gradient(field.vx, field.vy, field.dx, field.dy, kernel)
 
 
-def intensity_from_arrays(vx: np.ndarray, vy: np.ndarray, dx: float, dy: float) -> np.ndarray:
-    """``I_vg`` for raw arrays of shape ``(..., ny, nx)`` (no validation; used on chunks)."""
-    a, b, c, d = _gradient(vx, vy, dx, dy)
+def intensity_from_arrays(vx: np.ndarray, vy: np.ndarray, dx: float, dy: float,
+                          kernel: float = 0.0) -> np.ndarray:
+    """``I_vg`` for raw arrays of shape ``(..., ny, nx)`` (no validation; used on chunks).
+
+    ``kernel``: standard deviation of the Gaussian smoothing before differentiation
+    (units of the grid, 0 for none); see :mod:`sbopt.detection.smoothing`.
+    """
+    a, b, c, d = _gradient(vx, vy, dx, dy, kernel)
     out = a * a
     out += b * b
     out += c * c
@@ -68,9 +102,9 @@ def intensity_from_arrays(vx: np.ndarray, vy: np.ndarray, dx: float, dy: float) 
     return out
 
 
-def shear_intensity(field: VelocityField) -> np.ndarray:
-    """The local shear intensity ``I_vg = |grad v|^2``, shape ``(nt, ny, nx)``."""
-    return intensity_from_arrays(field.vx, field.vy, field.dx, field.dy)
+def shear_intensity(field: VelocityField, kernel: float = 0.0) -> np.ndarray:
+    """The local shear intensity ``I_vg = |grad v|^2``, shape ``(nt, ny, nx)`` (``kernel``: smoothing)."""
+    return intensity_from_arrays(field.vx, field.vy, field.dx, field.dy, kernel)
 
 
 @dataclass(frozen=True)
@@ -86,9 +120,9 @@ class IntensityParts:
     vorticity: np.ndarray
 
 
-def decompose(field: VelocityField) -> IntensityParts:
+def decompose(field: VelocityField, kernel: float = 0.0) -> IntensityParts:
     """The paper's decomposition of ``I_vg`` (see the module docstring)."""
-    a, b, c, d = velocity_gradient(field)
+    a, b, c, d = velocity_gradient(field, kernel)
     total = a * a + b * b + c * c + d * d
     exx_s = 0.5 * (a - b)
     exy_s = 0.5 * (c + d)

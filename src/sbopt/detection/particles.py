@@ -165,77 +165,15 @@ def _check_box(box) -> tuple[float, float, float, float]:
 
 
 # ----------------------------------------------------------------------------- readers
-def read_lammps_dump(path: str | Path) -> Particles:
-    """Read every frame of a LAMMPS text dump (``dump custom``/``atom``, any column order)."""
-    path = Path(path)
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParticleError(f"{path}: cannot read ({exc})") from None
-    frames, i, nl = [], 0, len(lines)
-    while i < nl:
-        if not lines[i].strip():
-            i += 1
-            continue
-        if not lines[i].startswith("ITEM: TIMESTEP"):
-            raise ParticleError(f"{path}:{i + 1}: expected 'ITEM: TIMESTEP', got {lines[i][:40]!r}")
-        try:
-            step = int(lines[i + 1].split()[0])
-            if not lines[i + 2].startswith("ITEM: NUMBER OF ATOMS"):
-                raise ValueError
-            natoms = int(lines[i + 3].split()[0])
-            if not lines[i + 4].startswith("ITEM: BOX BOUNDS"):
-                raise ValueError
-            bounds = [tuple(float(v) for v in lines[i + 5 + k].split()[:2]) for k in range(3)]
-            head = lines[i + 8]
-        except (IndexError, ValueError):
-            raise ParticleError(f"{path}:{i + 1}: malformed frame header (TIMESTEP, NUMBER OF ATOMS, BOX BOUNDS)") from None
-        if not head.startswith("ITEM: ATOMS"):
-            raise ParticleError(f"{path}:{i + 9}: expected 'ITEM: ATOMS ...', got {head[:40]!r}")
-        cols = head.split()[2:]
-        body = lines[i + 9 : i + 9 + natoms]
-        if len(body) < natoms or natoms == 0:
-            raise ParticleError(
-                f"{path}: frame at timestep {step} has {len(body)} atom line(s), header says {natoms} (need >= 1)"
-            )
-        try:
-            data = np.array(" ".join(body).split(), dtype=float)
-        except ValueError:
-            raise ParticleError(f"{path}: frame at timestep {step}: non-numeric atom data") from None
-        if data.size != natoms * len(cols):
-            raise ParticleError(
-                f"{path}: frame at timestep {step}: expected {len(cols)} columns ({' '.join(cols)}) per atom line"
-            )
-        data = data.reshape(natoms, len(cols))
-        frames.append(_lammps_frame(path, step, cols, data, bounds))
-        i += 9 + natoms
-    if not frames:
-        raise ParticleError(f"{path}: no frame found (empty file?)")
-    return Particles(tuple(frames))
+def read_lammps_dump(path: str | Path, types=None) -> Particles:
+    """Read every frame of a LAMMPS text dump (``dump custom``/``atom``, any column order, plain or gzipped).
 
+    All frames are held in memory; :func:`sbopt.detection.dumps.iter_lammps_frames`
+    streams them one at a time. ``types``: keep only these particle types.
+    """
+    from sbopt.detection.dumps import iter_lammps_frames
 
-def _lammps_frame(path, step, cols, data, bounds) -> ParticleFrame:
-    c = {name: data[:, k] for k, name in enumerate(cols)}
-    if "id" in c:
-        order = np.argsort(c["id"], kind="stable")
-        c = {k: v[order] for k, v in c.items()}
-    (xlo, xhi), (ylo, yhi), _ = bounds
-    if "x" in c and "y" in c:
-        x, y = c["x"], c["y"]
-    elif "xu" in c and "yu" in c:
-        x, y = c["xu"], c["yu"]
-    elif "xs" in c and "ys" in c:
-        x, y = xlo + c["xs"] * (xhi - xlo), ylo + c["ys"] * (yhi - ylo)
-    else:
-        raise ParticleError(f"{path}: frame at timestep {step} has no position columns (x y, xu yu or xs ys); columns: {cols}")
-    if "vx" not in c or "vy" not in c:
-        raise ParticleError(f"{path}: frame at timestep {step} has no velocity columns vx vy; columns: {cols}")
-    r = c.get("radius", c["diameter"] / 2 if "diameter" in c else None)
-    try:
-        return ParticleFrame(x, y, c["vx"], c["vy"], radius=r, mass=c.get("mass"), timestep=step,
-                             dump_box=(xlo, xhi, ylo, yhi))
-    except ParticleError as exc:
-        raise ParticleError(f"{path}: frame at timestep {step}: {exc}") from None
+    return Particles(tuple(iter_lammps_frames(path, types)))
 
 
 def read_particles_csv(path: str | Path) -> Particles:

@@ -125,8 +125,9 @@ def fit_peak(angles_deg, values, threshold: float = 0.5, min_points: int = 5) ->
     # at 0 or 90 the model is symmetric in alpha_0: start the fit just off the mirror line
     a_start = a_k + 0.25 * step if k == 0 else (a_k - 0.25 * step if k == n else a_k)
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore", OptimizeWarning)
+            warnings.simplefilter("ignore", RuntimeWarning)  # scipy's covariance of a degenerate fit
             popt, pcov = curve_fit(_gauss, xs, ys, p0=(vmax, a_start, s0), maxfev=5000)
         amp, a0, s = popt
         err = float(np.sqrt(pcov[1, 1])) if np.all(np.isfinite(pcov)) else float("nan")
@@ -158,11 +159,12 @@ def fit_curve(curve: CorrelationCurve, **kw) -> PeakFit:
 def jackknife_peak(curve: CorrelationCurve, **kw) -> tuple[float, float, int]:
     """Leave-one-block-out jackknife of the fitted angle: ``(mean, standard error, n_blocks)``.
 
-    Each block is a chunk of snapshots (or a sample). Consecutive snapshots are
-    correlated, so blocks of many snapshots give the more honest error. Returns
-    NaN for the error with fewer than 2 blocks.
+    The units left out are the samples if there are several, else the snapshots
+    (all tiles of a unit together). Returns NaN for the error with fewer than 2 units.
     """
-    nb = curve.sums.shape[0]
+    units = curve.block_sample if curve.n_samples > 1 else curve.block_snapshot
+    uniq, inv = np.unique(units, return_inverse=True)
+    nb = uniq.size
     if nb < 2:
         return fit_curve(curve, **kw).angle_deg, float("nan"), nb
     den_all = curve.starts if curve.average == "all" else curve.counts
@@ -170,8 +172,9 @@ def jackknife_peak(curve: CorrelationCurve, **kw) -> tuple[float, float, int]:
     s_tot, d_tot = fold(curve.sums.sum(0)), fold(den_all.sum(0))
     angles = []
     for b in range(nb):
-        s = s_tot - fold(curve.sums[b])
-        d = d_tot - fold(den_all[b])
+        sel = inv.ravel() == b
+        s = s_tot - fold(curve.sums[sel].sum(0))
+        d = d_tot - fold(den_all[sel].sum(0))
         with np.errstate(invalid="ignore", divide="ignore"):
             vals = np.where(d > 0, s / np.maximum(d, 1), np.nan)
         angles.append(fit_peak(curve.folded_angles_deg, vals, **kw).angle_deg)
