@@ -80,7 +80,7 @@ def main():
 
     def run(kernel_d, seg_d):
         fields = coarse_grain_each(sel, kernel_d * d, boxes=boxes)
-        return fields, detect(fields, seg_d * d, step_deg=1.0, chunk=1, progress=False)
+        return fields, detect(fields, seg_d * d, step_deg=1.0, chunk=1, progress=False, kernel=0.0)
 
     fields, main_res = run(a.kernel, a.segment)
     figdir = ROOT / "docs" / "figures"
@@ -90,7 +90,7 @@ def main():
         for sd in (8.0, 10.0, 12.0):
             r = main_res if (kd, sd) == (a.kernel, a.segment) else run(kd, sd)[1]
             sens.append((kd, sd, r))
-    per_frame = [detect(f, a.segment * d, chunk=1, width=False, progress=False).angle_deg for f in fields]
+    per_frame = [detect(f, a.segment * d, chunk=1, width=False, progress=False, kernel=0.0).angle_deg for f in fields]
 
     det, err = main_res.angle_deg, main_res.angle_err_deg
     angles = [r.angle_deg for _, _, r in sens]

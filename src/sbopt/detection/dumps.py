@@ -22,7 +22,7 @@ case-insensitively with these aliases: ``x``/``pos_x``/``pos[0]``, ``y``/``pos_y
 ``rad``, ``mass``/``m``, ``type``/``material``/``mat``, ``id``, and ``frame``/
 ``step``/``iter``/``timestep`` (a snapshot label: consecutive rows with the same
 label form a frame; without it the file is one frame). Examples in ``tests/data``:
-``yade_biaxial.txt``, ``liggghts_biaxial.dump.gz``.
+``yade_excerpt.txt``, ``liggghts_excerpt.dump.gz``.
 
 ``types``: keep only the particles whose ``type`` is in the set (e.g. drop the
 walls' particles); a file without a type column is then an error.
