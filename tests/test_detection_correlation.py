@@ -225,3 +225,66 @@ def test_width_of_a_lattice_uses_both_families():
     assert both.chords.size > 1.5 * one.chords.size
     # lower bound from the closed form at the band's own peak: the chord is at least the FWHM-scale 2 w
     assert 2 * 0.01 < both.width < 0.1
+
+
+def _reference_dithered(i2, dx, dy, seg, theta, shift):
+    """The dithered bilinear test by loops: all points shifted by ``shift`` = (sy, sx) cells."""
+    ny, nx = i2.shape
+    thr = i2.mean()
+    n_s = math.ceil(seg / min(dx, dy)) + 1
+    ox, oy = seg * math.cos(theta) / dx, seg * math.sin(theta) / dy
+
+    def bil(py, px):
+        fy, fx = math.floor(py), math.floor(px)
+        wy, wx = py - fy, px - fx
+        g = lambda a, b: i2[min(a, ny - 1), min(b, nx - 1)]  # noqa: E731
+        return ((1 - wy) * (1 - wx) * g(fy, fx) + (1 - wy) * wx * g(fy, fx + 1)
+                + wy * (1 - wx) * g(fy + 1, fx) + wy * wx * g(fy + 1, fx + 1))
+
+    s = n = 0
+    for j in range(ny):
+        for i in range(nx):
+            pts = [(j + shift[0] + oy * k / (n_s - 1), i + shift[1] + ox * k / (n_s - 1)) for k in range(n_s)]
+            if any(p < 0 or math.ceil(p) > m - 1 for pt in pts for p, m in zip(pt, (ny, nx))):
+                continue
+            if all(bil(*p) > thr for p in pts):
+                s += bil(*pts[0]) * bil(*pts[-1])
+                n += 1
+    return s, n
+
+
+def test_dithered_bilinear_sums_match_the_definition():
+    """Default test (bilinear, random sub-cell shift per angle drawn from default_rng(seed)) vs loops."""
+    rng = np.random.default_rng(12)
+    i2 = rng.random((13, 16)) ** 3
+    dx, dy, seg = 0.1, 0.13, 0.437
+    c = accumulate_correlation([i2[None]], dx, dy, seg, step_deg=30.0, normalize=False, seed=5)
+    shifts = np.random.default_rng(5).random((c.angles_deg.size, 2))
+    for k, a in enumerate(c.angles_deg):
+        s, n = _reference_dithered(i2, dx, dy, seg, math.radians(a), shifts[k])
+        assert c.sums[0, k] == pytest.approx(s, rel=1e-12, abs=1e-15) and c.counts[0, k] == n
+
+
+def test_tiles_partition_the_sums():
+    """Per-tile block sums add up to the untiled sums (the tiles partition the starting points)."""
+    rng = np.random.default_rng(2)
+    i3 = rng.random((2, 30, 40)) ** 2
+    one = accumulate_correlation([i3], 0.1, 0.1, 0.45, step_deg=15.0, seed=1)
+    many = accumulate_correlation([i3], 0.1, 0.1, 0.45, step_deg=15.0, seed=1, tiles=(2, 3))
+    assert many.sums.shape[0] == 2 * 6 and many.n_tiles == 6 and many.n_snapshots == 2
+    assert np.allclose(many.total_sums, one.total_sums, rtol=1e-12)
+    assert np.array_equal(many.total_counts, one.total_counts) and np.array_equal(many.starts.sum(0), one.starts.sum(0))
+
+
+def test_bootstrap_weights_are_hierarchical():
+    """2 samples x 3 snapshots x 4 tiles: each replicate draws 24 blocks in all; each block weighs 1 on average."""
+    from sbopt.detection.bootstrap import block_weights
+    from sbopt.detection.correlation import CorrelationCurve
+
+    smp, snp, til = np.meshgrid(np.arange(2), np.arange(3), np.arange(4), indexing="ij")
+    z = np.zeros((24, 4))
+    c = CorrelationCurve(np.arange(4) * 45.0, z, z, z + 1, 1.0, "all", smp.ravel(), snp.ravel(), til.ravel())
+    w, levels = block_weights(c, 4000, seed=0)
+    assert levels == ("sample", "snapshot", "tile")
+    assert np.all(w.sum(axis=1) == 24)
+    assert np.allclose(w.mean(axis=0), 1.0, atol=0.12)
