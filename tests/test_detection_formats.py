@@ -99,3 +99,18 @@ def test_table_errors(tmp_path):
     two = tmp_path / "two.txt"
     two.write_text("x,y,vx,vy,step\n1,2,3,4,10\n2,2,3,4,10\n1,2,3,4,20\n")
     assert [(f.timestep, f.n) for f in iter_table_frames(two)] == [(10, 2), (20, 1)]
+
+
+def test_streamed_blocks_stay_bounded(monkeypatch):
+    """More frames than MAX_SNAPSHOT_BLOCKS: consecutive frames are paired; the pooled sums are unchanged."""
+    from sbopt.detection import stream
+
+    frames = list(iter_lammps_frames(EXCERPT)) * 3  # 9 frames
+    kw = dict(segment=6.0, kernel=1.5, n_boot=10, width=False, step_deg=5.0)
+    full = stream.detect_frames(frames, **kw)
+    monkeypatch.setattr(stream, "MAX_SNAPSHOT_BLOCKS", 2)
+    small = stream.detect_frames(frames, **kw)
+    assert full.curve.n_snapshots == 9 and small.curve.n_snapshots <= 3
+    assert small.info["frames"] == full.info["frames"] == 9
+    assert np.allclose(small.curve.folded_sums, full.curve.folded_sums, rtol=1e-12)
+    assert small.angle_deg == pytest.approx(full.angle_deg, abs=1e-6)  # same sums up to summation order

@@ -12,7 +12,7 @@ for particle files, streamed frame by frame). Several files form an ensemble.
 from __future__ import annotations
 
 import argparse
-import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -266,10 +266,19 @@ def write_figures(result: DetectionResult, field: VelocityField | None, out: Pat
 
 
 def run(args) -> dict:
-    """Run ``detect`` for parsed ``args``; return the JSON-able dict (see :meth:`DetectionResult.to_json`)."""
-    res, field = analyse(args)
-    out = getattr(args, "out", None)
-    if out is not None and not getattr(args, "no_figures", False):
+    """Run ``detect`` for parsed ``args``; return the JSON-able dict (see :meth:`DetectionResult.to_json`).
+
+    Nothing goes to stderr but the one-line error: a numerical warning raised on the way is
+    recorded and reported in the JSON (``"warnings"``), not printed.
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res, field = analyse(args)
+    out_dir = getattr(args, "out", None)
+    if out_dir is not None and not getattr(args, "no_figures", False):
         files = args.file if isinstance(args.file, (list, tuple)) else [args.file]
-        write_figures(res, field, Path(out), Path(files[0]).stem)
-    return res.to_json()
+        write_figures(res, field, Path(out_dir), Path(files[0]).stem)
+    out = res.to_json()
+    if caught:
+        out["warnings"] = sorted({f"{w.category.__name__}: {w.message}" for w in caught})
+    return out

@@ -316,16 +316,68 @@ def _bilinear(a: np.ndarray, reg, oy: float, ox: float) -> np.ndarray:
     return out
 
 
+#: Test points evaluated on the whole region before the survivors are followed one by one.
+DENSE_POINTS = 3
+
+
+def _survivors(i_arr, off: _Offsets, reg, thr):
+    """The bilinear segment test, sparse after ``DENSE_POINTS`` dense points.
+
+    Returns ``(t, base)``: snapshot index and flat index (into ``i_arr``) of every
+    starting point whose segment keeps ``I > thr`` at all test points. The first,
+    last and middle points are tested on the whole region; the remaining points only
+    at the survivors (a band fills a few per cent of the grid), by gathering the four
+    bilinear corners. Same answer as the dense test (tested against a loop).
+    """
+    pts = list(off.fine)
+    order = [0, len(pts) - 1, len(pts) // 2]
+    order = list(dict.fromkeys(order))[:DENSE_POINTS]
+    rest = [p for k, p in enumerate(pts) if k not in order]
+    m = _bilinear(i_arr, reg, *pts[order[0]]) > thr
+    for k in order[1:]:
+        m &= _bilinear(i_arr, reg, *pts[k]) > thr
+    t, jj, ii = np.nonzero(m)
+    ms, ny, nx = i_arr.shape
+    base = t * (ny * nx) + (jj + reg[0]) * nx + (ii + reg[2])
+    flat = i_arr.reshape(-1)
+    thr_t = np.broadcast_to(np.asarray(thr).reshape(-1), (ms,))[t] if np.ndim(thr) else thr
+    for oy, ox in rest:
+        if base.size == 0:
+            break
+        v = _gather(flat, base, oy, ox, nx)
+        keep = v > thr_t
+        base, t = base[keep], t[keep]
+        if np.ndim(thr_t):
+            thr_t = thr_t[keep]
+    return t, base
+
+
+def _gather(flat: np.ndarray, base: np.ndarray, oy: float, ox: float, nx: int) -> np.ndarray:
+    """Bilinear values at ``base + (oy, ox)`` cells of a flattened ``(..., ny, nx)`` array."""
+    fy, fx = math.floor(oy), math.floor(ox)
+    wy, wx = oy - fy, ox - fx
+    p = base + (fy * nx + fx)
+    out = flat[p] * ((1 - wy) * (1 - wx))
+    if wx > 0:
+        out += flat[p + 1] * ((1 - wy) * wx)
+    if wy > 0:
+        out += flat[p + nx] * (wy * (1 - wx))
+        if wx > 0:
+            out += flat[p + nx + 1] * (wy * wx)
+    return out
+
+
 def _mask(i_arr, above, off, reg, mode, thr):
     if mode == "nearest":
         m = _shift(above, reg, *off.near[0]).copy()
         for oy, ox in off.near[1:]:
             m &= _shift(above, reg, oy, ox)
-    else:
-        m = np.ones(i_arr[..., reg[0] : reg[1], reg[2] : reg[3]].shape, dtype=bool)
-        for oy, ox in off.fine:
-            m &= _bilinear(i_arr, reg, oy, ox) > thr
-    return m
+        return m
+    t, base = _survivors(i_arr, off, reg, thr)
+    ms, ny, nx = i_arr.shape
+    full = np.zeros(i_arr.size, dtype=bool)
+    full[base] = True
+    return full.reshape(i_arr.shape)[..., reg[0] : reg[1], reg[2] : reg[3]]
 
 
 def _prepare(i_chunk: np.ndarray, normalize: bool):
@@ -381,6 +433,41 @@ def _block_sums(val: np.ndarray, m: np.ndarray, lab: np.ndarray | None, nb: int)
             np.bincount(full[mm], minlength=nb).astype(float))
 
 
+def _angle_sums(i_arr, above, thr, off: _Offsets, mask: str, labels, ntl: int):
+    """Sums, counts and starting points per (snapshot, tile) block of one angle of one chunk."""
+    m_s, ny, nx = i_arr.shape
+    nb = m_s * ntl
+    zeros = np.zeros(nb)
+    reg = _region(off, ny, nx)
+    if reg is None:
+        return zeros, zeros, zeros
+    lab = None if ntl == 1 else labels[reg[0] : reg[1], reg[2] : reg[3]]
+    if lab is None:
+        starts = np.full(nb, float((reg[1] - reg[0]) * (reg[3] - reg[2])))
+    else:
+        starts = np.tile(np.bincount(lab.ravel(), minlength=ntl), m_s).astype(float)
+    if mask == "nearest":
+        m = _mask(i_arr, above, off, reg, mask, thr)
+        if not m.any():
+            return zeros, zeros, starts
+        prod = _bilinear(i_arr, reg, *off.start) * _bilinear(i_arr, reg, *off.end)
+        s, n = _block_sums(prod, m, lab, nb)
+        return s, n, starts
+    t, base = _survivors(i_arr, off, reg, thr)
+    if base.size == 0:
+        return zeros, zeros, starts
+    flat = i_arr.reshape(-1)
+    prod = _gather(flat, base, *off.start, nx) * _gather(flat, base, *off.end, nx)
+    if lab is None:
+        blk = t
+    else:
+        rem = base - t * (ny * nx)
+        blk = t * ntl + labels.reshape(-1)[rem]
+    s = np.bincount(blk, weights=prod.astype(np.float64), minlength=nb)
+    n = np.bincount(blk, minlength=nb).astype(float)
+    return s, n, starts
+
+
 def accumulate_correlation(chunks: Iterable[np.ndarray], dx: float, dy: float, segment: float,
                            step_deg: float = 1.0, normalize: bool = True, mask: str = "linear",
                            progress: bool | None = None, total: int | None = None,
@@ -430,19 +517,7 @@ def accumulate_correlation(chunks: Iterable[np.ndarray], dx: float, dy: float, s
         s_blk, n_blk, v_blk = np.zeros((nb, angles.size)), np.zeros((nb, angles.size)), np.zeros((nb, angles.size))
         for k, a in enumerate(angles):
             off = _offsets(math.radians(a), segment, dx, dy, tuple(rng.random(2))) if dither else base[k]
-            reg = _region(off, ny, nx)
-            if reg is None:
-                continue
-            lab = None if ntl == 1 else labels[reg[0] : reg[1], reg[2] : reg[3]]
-            if lab is None:
-                v_blk[:, k] = (reg[1] - reg[0]) * (reg[3] - reg[2])
-            else:
-                v_blk[:, k] = np.tile(np.bincount(lab.ravel(), minlength=ntl), m_s)
-            m = _mask(i_arr, above, off, reg, mask, thr)
-            if not m.any():
-                continue
-            prod = _bilinear(i_arr, reg, *off.start) * _bilinear(i_arr, reg, *off.end)
-            s_blk[:, k], n_blk[:, k] = _block_sums(prod, m, lab, nb)
+            s_blk[:, k], n_blk[:, k], v_blk[:, k] = _angle_sums(i_arr, above, thr, off, mask, labels, ntl)
         sums.append(s_blk)
         counts.append(n_blk)
         starts.append(v_blk)

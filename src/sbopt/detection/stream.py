@@ -3,7 +3,10 @@ r"""Detection from particle frames streamed one at a time (bounded memory), and 
 :func:`detect_frames` coarse-grains each frame on its own grid (its box: ``box``,
 ``boxes[t]``, or the frame's disc extent), computes that frame's ``C_I`` sums and
 drops the grid: memory is one frame plus its grid, plus at most ``WIDTH_FIELDS``
-grids kept (evenly thinned as the stream goes) for the band width. The memory of
+grids kept (evenly thinned as the stream goes) for the band width, plus the sums of
+at most ``MAX_SNAPSHOT_BLOCKS`` snapshot blocks (beyond that, consecutive frames are
+paired into one block, which then is one unit of the bootstrap: a block of
+consecutive, correlated frames). The memory of
 the coarse graining is estimated before each frame and refused (``InputError``
 naming ``--kernel``/``--spacing``) if it cannot fit.
 
@@ -25,21 +28,25 @@ True
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Iterable
 
 import numpy as np
 
 from sbopt.detection.budget import check_bytes
-from sbopt.detection.correlation import DetectionError, combine
+from sbopt.detection.correlation import CorrelationCurve, DetectionError, combine
 from sbopt.detection.detect import DetectionResult, field_curve, finish
 from sbopt.detection.fields import VelocityField
 from sbopt.detection.particles import ParticleError, ParticleFrame, coarse_grain_frame, grid_for_box, _check_box
 from sbopt.detection.smoothing import KernelChoice
 
-__all__ = ["frame_field", "detect_frames", "detect_runs", "cg_bytes", "WIDTH_FIELDS"]
+__all__ = ["frame_field", "detect_frames", "detect_runs", "merge_blocks", "cg_bytes", "WIDTH_FIELDS",
+           "MAX_SNAPSHOT_BLOCKS"]
 
 #: Coarse-grained grids kept for the band width.
 WIDTH_FIELDS = 8
+#: Snapshot blocks kept per run; beyond, consecutive frames are paired into one block.
+MAX_SNAPSHOT_BLOCKS = 256
 
 
 def cg_bytes(n_particles: int, nx: int, ny: int) -> float:
@@ -75,22 +82,41 @@ def frame_field(frame: ParticleFrame, kernel: float, spacing: float | None = Non
     return VelocityField(x, y, vx, vy)
 
 
-def _run_curve(frames: Iterable[ParticleFrame], segment, kernel, spacing, box, boxes, kw, keep, n_seen):
-    curves, kc, n = [], None, 0
+def merge_blocks(curves) -> CorrelationCurve:
+    """Several curves of one sample summed into one snapshot block per spatial tile label."""
+    c = combine(curves)
+    tiles, inv = np.unique(c.block_tile, return_inverse=True)
+    inv = inv.ravel()
+    out = [np.zeros((tiles.size, c.angles_deg.size)) for _ in range(3)]
+    for acc, a in zip(out, (c.sums, c.counts, c.starts)):
+        np.add.at(acc, inv, a)
+    return CorrelationCurve(c.angles_deg, *out, c.segment, c.average, None, np.zeros(tiles.size, int), tiles)
+
+
+def _run_curve(frames: Iterable[ParticleFrame], segment, kernel, spacing, box, boxes, kw, keep):
+    """Pooled curve of a run; at most ``MAX_SNAPSHOT_BLOCKS`` snapshot blocks of consecutive frames."""
+    kc, group, groups, per_group, n = None, [], [], 1, 0
     for t, fr in enumerate(frames):
         if kc is None:
             kc = KernelChoice(_kernel_of(fr, kernel), "coarse graining", float("nan"), float("nan"))
         b = boxes[t] if boxes is not None else box
         f = frame_field(fr, kc.kernel, spacing, b)
-        curves.append(field_curve(f, segment, kc, **kw))
-        n_seen[0] += 1
+        group.append(field_curve(f, segment, kc, **kw))
+        n += 1
+        if len(group) == per_group:
+            groups.append(merge_blocks(group) if per_group > 1 else group[0])
+            group = []
+        if len(groups) > MAX_SNAPSHOT_BLOCKS:  # pair consecutive blocks: memory stays bounded
+            groups = [merge_blocks(groups[i : i + 2]) for i in range(0, len(groups), 2)]
+            per_group *= 2
         keep.append(f)
         if len(keep) > 2 * WIDTH_FIELDS:
             del keep[1::2]  # thin evenly: memory stays bounded
-        n += 1
-    if not curves:
+    if group:
+        groups.append(merge_blocks(group))
+    if not groups:
         raise ParticleError("no frame to analyse (empty input)")
-    return combine(curves), kc
+    return combine(groups), kc, n
 
 
 def detect_frames(frames: Iterable[ParticleFrame], segment: float, kernel: float | None = None,
@@ -114,23 +140,25 @@ def detect_frames(frames: Iterable[ParticleFrame], segment: float, kernel: float
         ``step_deg``, ``chunk``, ``tiles``, ``mask``, ``progress``... of :func:`sbopt.detection.detect.detect`.
     """
     keep = []
-    curve, kc = _run_curve(frames, segment, kernel, spacing, box, boxes, {"seed": seed, **kw}, keep, [0])
-    return finish(curve, segment, kc, keep[:: max(1, len(keep) // WIDTH_FIELDS)] if width else (), threshold,
-                  n_boot, seed, kw.get("mask", "linear"), spacing=(keep[0].dx, keep[0].dy))
+    curve, kc, n = _run_curve(frames, segment, kernel, spacing, box, boxes, {"seed": seed, **kw}, keep)
+    res = finish(curve, segment, kc, keep[:: max(1, len(keep) // WIDTH_FIELDS)] if width else (), threshold,
+                 n_boot, seed, kw.get("mask", "linear"), spacing=(keep[0].dx, keep[0].dy))
+    return replace(res, info={"frames": n, "snapshot_blocks": curve.n_snapshots})
 
 
 def detect_runs(runs: Iterable[Iterable[ParticleFrame]], segment: float, kernel: float | None = None,
                 spacing: float | None = None, box=None, threshold: float = 0.5, n_boot: int = 200, seed=0,
                 width: bool = True, **kw) -> DetectionResult:
     """An ensemble of runs (e.g. one per file): ``C_I`` pooled, error over the samples (module docstring)."""
-    keep, per_run, kc = [], [], kernel
+    keep, per_run, kc, n = [], [], kernel, 0
     for frames in runs:
-        c, kc_run = _run_curve(frames, segment, kc if not isinstance(kc, KernelChoice) else kc.kernel, spacing,
-                               box, None, {"seed": seed, **kw}, keep, [0])
-        kc = kc_run
+        c, kc_run, n_run = _run_curve(frames, segment, kc.kernel if isinstance(kc, KernelChoice) else kc, spacing,
+                                      box, None, {"seed": seed, **kw}, keep)
+        kc, n = kc_run, n + n_run
         per_run.append(c)
     if not per_run:
         raise DetectionError("no run to analyse (empty input)")
     curve = combine(per_run, samples=True)
-    return finish(curve, segment, kc, keep[:: max(1, len(keep) // WIDTH_FIELDS)] if width else (), threshold,
-                  n_boot, seed, kw.get("mask", "linear"), spacing=(keep[0].dx, keep[0].dy))
+    res = finish(curve, segment, kc, keep[:: max(1, len(keep) // WIDTH_FIELDS)] if width else (), threshold,
+                 n_boot, seed, kw.get("mask", "linear"), spacing=(keep[0].dx, keep[0].dy))
+    return replace(res, info={"frames": n, "snapshot_blocks": curve.n_snapshots})
