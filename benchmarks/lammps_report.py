@@ -29,6 +29,7 @@ import numpy as np
 from sbopt.detection.command import write_figures
 from sbopt.detection.detect import detect
 from sbopt.detection.particles import coarse_grain_each, read_lammps_dump
+from sbopt.detection.smoothing import KernelChoice
 from sbopt.theory import alpha_mc, mu_from_stress_ratio
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -80,7 +81,8 @@ def main():
 
     def run(kernel_d, seg_d):
         fields = coarse_grain_each(sel, kernel_d * d, boxes=boxes)
-        return fields, detect(fields, seg_d * d, step_deg=1.0, chunk=1, progress=False, kernel=0.0)
+        kc = KernelChoice(kernel_d * d, "coarse graining", float("nan"), float("nan"))
+        return fields, detect(fields, seg_d * d, step_deg=1.0, chunk=1, progress=False, kernel=kc)
 
     fields, main_res = run(a.kernel, a.segment)
     figdir = ROOT / "docs" / "figures"
@@ -90,7 +92,9 @@ def main():
         for sd in (8.0, 10.0, 12.0):
             r = main_res if (kd, sd) == (a.kernel, a.segment) else run(kd, sd)[1]
             sens.append((kd, sd, r))
-    per_frame = [detect(f, a.segment * d, chunk=1, width=False, progress=False, kernel=0.0).angle_deg for f in fields]
+    kc = KernelChoice(a.kernel * d, "coarse graining", float("nan"), float("nan"))
+    per_frame = [detect(f, a.segment * d, chunk=1, width=False, progress=False, kernel=kc, n_boot=50).angle_deg
+                 for f in fields]
 
     det, err = main_res.angle_deg, main_res.angle_err_deg
     angles = [r.angle_deg for _, _, r in sens]
@@ -106,8 +110,9 @@ def main():
         "|---|---|---|",
         f"| predicted alpha_MC from the stress ratio | {a_mc:.1f} | {a_se[0]:.1f} to {a_se[1]:.1f} "
         f"(s +- standard error); {a_sd[0]:.1f} to {a_sd[1]:.1f} (s +- std) |",
-        f"| detected (C_I peak, kernel {a.kernel:g} d, l = {a.segment:g} d) | {det:.1f} | +- {err:.1f} "
-        f"(statistical); {min(angles):.1f} to {max(angles):.1f} over kernel 1-2 d, l = 8-12 d |",
+        f"| detected (C_I peak, kernel {a.kernel:g} d, l = {a.segment:g} d; quality: {main_res.quality}) | "
+        f"{det:.1f} | +- {err:.1f} (bootstrap over frames and tiles, with the 0.3 deg floor); "
+        f"{min(angles):.1f} to {max(angles):.1f} over kernel 1-2 d, l = 8-12 d |",
         f"| paper (contact dynamics, 10000 discs) | predicted 51, detected 51.5 | +- 1 |",
         "",
         f"Difference detected - predicted: {det - a_mc:+.1f} deg; combined statistical uncertainty "
@@ -134,9 +139,12 @@ def main():
         "the dump's BOX BOUNDS are the simulation box, not the walls), Gaussian kernel of std "
         f"{a.kernel:g} d, grid spacing {a.kernel / 2:g} d; velocities include the affine compression.",
         f"- C_I pooled over the frames (average over all starting points, per-frame normalised I), "
-        f"1 deg steps, Gaussian fit of the top half of the folded peak: **{det:.2f} deg**, fit standard error "
-        f"{main_res.fit.angle_err_deg:.2f} deg, jackknife over frames {main_res.jackknife_err_deg:.2f} deg, "
-        f"peak std (spread of directions) {main_res.fit.sigma_deg:.1f} deg; n_points = {main_res.n_points}.",
+        f"1 deg steps, dithered bilinear segment test, Gaussian fit of the top half of the folded peak: "
+        f"**{det:.2f} deg**, bootstrap error {main_res.bootstrap_err_deg:.2f} deg (frames, then "
+        f"{main_res.curve.n_tiles} spatial tiles per frame), fit standard "
+        f"error {main_res.fit.angle_err_deg:.2f} deg, jackknife over frames {main_res.jackknife_err_deg:.2f} deg, "
+        f"peak std (spread of directions) {main_res.fit.sigma_deg:.1f} deg; n_points = {main_res.n_points}; "
+        f"verdict **{main_res.quality}** ({main_res.verdict.reason}).",
         f"- Per-frame fitted angles: mean {np.mean(per_frame):.1f}, std {np.std(per_frame, ddof=1):.1f}, "
         f"range {min(per_frame):.1f} to {max(per_frame):.1f} deg.",
         f"- Band width (median chord of I > mean across the bands): {main_res.width:.2f} "
@@ -147,17 +155,17 @@ def main():
         "",
         "### Sensitivity to the kernel and the segment length",
         "",
-        "| kernel (d) | segment (d) | angle (deg) | error (deg) | peak std (deg) | width (d) | n_points |",
-        "|---|---|---|---|---|---|---|",
+        "| kernel (d) | segment (d) | angle (deg) | error (deg) | quality | z | peak std (deg) | width (d) | n_points |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for kd, sd, r in sens:
-        lines.append(f"| {kd:g} | {sd:g} | {r.angle_deg:.2f} | {r.angle_err_deg:.2f} | {r.fit.sigma_deg:.1f} | "
-                     f"{r.width / d:.2f} | {r.n_points} |")
+        lines.append(f"| {kd:g} | {sd:g} | {r.angle_deg:.2f} | {r.angle_err_deg:.2f} | {r.quality} | "
+                     f"{r.verdict.z:.1f} | {r.fit.sigma_deg:.1f} | {r.width / d:.2f} | {r.n_points} |")
     lines += [
         "",
         "## Reading",
         "",
-        f"The detected angle ({det:.1f} +- {err:.1f} deg) and the Mohr-Coulomb angle predicted from the "
+        f"The detected angle ({det:.1f} +- {err:.1f} deg, {main_res.quality}) and the Mohr-Coulomb angle predicted from the "
         f"measured stress ratio ({a_mc:.1f} deg) differ by {det - a_mc:+.1f} deg. The detected angle "
         f"moves with the analysis settings by up to {max(angles) - min(angles):.1f} deg (larger kernels "
         "give smaller angles), which is comparable to the difference; the peak is broad (std about 20 deg): "
@@ -166,9 +174,6 @@ def main():
         "The trend with the settings (the angle grows with l and falls with the kernel) is the one the "
         "synthetic tests show when the high-intensity zones are not narrow compared with l: a bias "
         "towards 45 deg (docs/detection.md), so the detected value is more likely low than high. "
-        "The raw maximum of the curve is a single high point at exactly 45 deg, the grid-diagonal "
-        "artifact of the segment test (docs/detection.md); the fit of the whole top of the peak is "
-        "not driven by it. "
         "The stress ratio fluctuates strongly after the peak "
         f"(std {st['std']:.2f}), but its mean is well determined (standard error {st['se']:.3f}), "
         "so the prediction's uncertainty is small compared with the detection's.",
