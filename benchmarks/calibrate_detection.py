@@ -137,6 +137,15 @@ def main():
     for n in (64, 128, 256):
         cell(f"{n} points (w = {1.5 * n / a.n:g} h, l = {12 * n / a.n:g} h)", name="lattice 3x2", alpha=55.0,
              noise=0.05, n=n, w_cells=1.5 * n / a.n, l_cells=12.0 * n / a.n, corr=False)
+    out += ["", "### Beyond the range: where the verdict must stop saying clear (lattice 3x2, 55 deg)", "", HEAD]
+    for noise in (0.5, 1.0, 2.0):
+        cell(f"white {100 * noise:g} %", name="lattice 3x2", alpha=55.0, noise=noise, **d)
+    for w in (8.0, 12.0):
+        cell(f"white 5 %, w = {w:g} h = {w / 12:.2f} l", name="lattice 3x2", alpha=55.0, noise=0.05,
+             **{**d, "w_cells": w})
+    out += ["", "### The issue's case (3x2 lattice, 1 x 0.8 box, 200 x 160, w = 3 h, l = 12 h, white 5 %)", "", HEAD]
+    cell("issue 14, 3x2 noisy", name="lattice 3x2", alpha=math.degrees(math.atan(1.2)), noise=0.05, n=200,
+         w_cells=3.0, l_cells=12.0, corr=False)
     s = summarise(total["rows"])
     cpu = time.process_time() - t0
     out += ["", f"All {s['n']} runs: {s['n_clear']} clear, 2-sigma coverage of the clear runs "

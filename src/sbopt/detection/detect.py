@@ -185,7 +185,7 @@ def finish(curve: CorrelationCurve, segment: float, kc: KernelChoice, width_fiel
     with np.errstate(invalid="ignore", divide="ignore"):
         shape = v / np.nanmean(v)
     verdict = judge(curve.folded_angles_deg, shape, boot.shape_err, fit.angle_deg, err,
-                    fit.fit_ok, curve.step_deg, mask=mask, width_ratio=w / segment)
+                    fit.fit_ok, curve.step_deg, mask=mask, width_ratio=w / segment, peak_sigma_deg=fit.sigma_deg)
     return DetectionResult(fit.angle_deg, float(err), w, int(curve.folded_counts[k]), fit, curve, band,
                            float(jk_err), float(b_err), verdict, kc, tuple(spacing), _sample_angles(curve, threshold))
 

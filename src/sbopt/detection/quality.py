@@ -13,8 +13,11 @@ fitted angle and its error:
 - ``multiple``: a runner-up peak (farther than ``MIN_SEPARATION_DEG`` from the main
   one) with ``z >= Z_NONE`` and at least half the main peak's prominence;
 - ``weak``: ``z < Z_CLEAR``; or the angle error exceeds ``ERR_WEAK_DEG``; or the band
-  is wide compared with the segment (measured width > ``WIDTH_RATIO`` x segment: the
-  angle is then biased towards 45 degrees); or the angle sits on a grid direction (0,
+  is wide compared with the segment: the fitted peak's standard deviation exceeds
+  ``PEAK_SIGMA_WEAK_DEG`` (measured: 10-17 deg for bands of width <= l / 4, where the
+  angle is unbiased; 24 deg at ``w = 0.42 l``, biased by -1 deg; 32 deg at
+  ``w = 0.67 l``, biased by -3.4 deg towards 45), or the measured width exceeds
+  ``WIDTH_RATIO`` x segment; or the angle sits on a grid direction (0,
   45, 90 degrees, within ``max(2 err, step)``) without strong support (``z <
   2 Z_CLEAR``, or the grid-biased nearest-value mask was used);
 - ``clear`` otherwise.
@@ -37,13 +40,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Verdict", "judge", "peaks", "Z_NONE", "Z_CLEAR", "ERR_WEAK_DEG", "ERR_NONE_DEG", "WIDTH_RATIO", "MIN_SEPARATION_DEG"]
+__all__ = ["Verdict", "judge", "peaks", "Z_NONE", "Z_CLEAR", "ERR_WEAK_DEG", "ERR_NONE_DEG", "WIDTH_RATIO", "PEAK_SIGMA_WEAK_DEG",
+           "MIN_SEPARATION_DEG"]
 
 Z_NONE = 5.0
 Z_CLEAR = 8.0
 ERR_WEAK_DEG = 3.0
 ERR_NONE_DEG = 10.0
 WIDTH_RATIO = 1.0
+PEAK_SIGMA_WEAK_DEG = 20.0
 MIN_SEPARATION_DEG = 5.0
 GRID_DIRECTIONS = (0.0, 45.0, 90.0)
 
@@ -96,7 +101,7 @@ def peaks(angles_deg, values) -> list[tuple[float, float, int, int]]:
 
 
 def judge(angles_deg, values, sigma, angle_deg: float, err_deg: float, fit_ok: bool, step_deg: float,
-          mask: str = "linear", width_ratio: float = float("nan")) -> Verdict:
+          mask: str = "linear", width_ratio: float = float("nan"), peak_sigma_deg: float = float("nan")) -> Verdict:
     """The verdict for a fitted ``angle_deg +- err_deg`` on the folded curve ``values`` (module docstring)."""
     v = np.asarray(values, float)
     sig = np.nan_to_num(np.asarray(sigma, float), nan=np.inf)
@@ -131,6 +136,10 @@ def judge(angles_deg, values, sigma, angle_deg: float, err_deg: float, fit_ok: b
         return Verdict("weak", f"peak prominence z = {z:.1f} < {Z_CLEAR:g} noise floors", float(z), r_deg, r_z)
     if err_deg > ERR_WEAK_DEG:
         return Verdict("weak", f"angle error {err_deg:.2f} deg > {ERR_WEAK_DEG:g} deg", float(z), r_deg, r_z)
+    if np.isfinite(peak_sigma_deg) and peak_sigma_deg > PEAK_SIGMA_WEAK_DEG:
+        return Verdict("weak", f"broad peak (std {peak_sigma_deg:.1f} deg > {PEAK_SIGMA_WEAK_DEG:g}): bands wide "
+                       "compared with the segment or wandering; the angle is biased towards 45 deg", float(z),
+                       r_deg, r_z)
     if np.isfinite(width_ratio) and width_ratio > WIDTH_RATIO:
         return Verdict("weak", f"band width {width_ratio:.2f} x the segment > {WIDTH_RATIO:g} (biased towards "
                        "45 deg: use a longer segment)", float(z), r_deg, r_z)
