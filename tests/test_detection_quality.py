@@ -180,3 +180,21 @@ def test_cli_ensemble_and_formats(tmp_path):
     e = json.loads(ens.stdout)
     assert e["samples"] == 2 and e["frames"] == 4 and len(e["sample_angles_deg"]) == 2
     assert list(tmp_path.iterdir()) == []  # nothing written without --out
+
+
+def test_cli_in_process_echoes_parameters_and_keeps_stderr_empty(small_npz, tmp_path, capsys, monkeypatch):
+    from sbopt.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    capsys.readouterr()
+    assert main(["detect", str(small_npz), "--segment", "0.1", "--kernel", "0.01", "--bootstrap", "20"]) == 0
+    out, err = capsys.readouterr()
+    js = json.loads(out)
+    assert err == "" and js["kernel"] == 0.01 and js["kernel_source"] == "user" and js["segment"] == 0.1
+    assert js["quality"] in ("clear", "weak", "none", "multiple") and abs(js["angle_deg"] - TRUE_3x2) < 1.5
+    assert main(["detect", str(DATA / "lammps_excerpt.dump"), "--segment", "6", "--kernel", "1.5",
+                 "--snapshots", "1:3", "--bootstrap", "20", "--no-progress"]) == 0
+    out, err = capsys.readouterr()
+    js = json.loads(out)
+    assert err == "" and js["frames"] == 2 and js["kernel_source"] == "coarse graining"
+    assert js["spacing"] is not None and list(tmp_path.iterdir()) == []
