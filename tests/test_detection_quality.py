@@ -198,3 +198,18 @@ def test_cli_in_process_echoes_parameters_and_keeps_stderr_empty(small_npz, tmp_
     js = json.loads(out)
     assert err == "" and js["frames"] == 2 and js["kernel_source"] == "coarse graining"
     assert js["spacing"] is not None and list(tmp_path.iterdir()) == []
+
+
+def test_two_band_directions_are_multiple():
+    """Two families of bands at 30 and 65 deg (lines put in by hand): the verdict names both."""
+    from sbopt.detection.synthetic import domains_from_lines
+
+    def line(x0, y0, a):
+        return (x0, y0), (x0 + math.cos(math.radians(a)), y0 + math.sin(math.radians(a)))
+
+    lines = [line(0, 0.15, 30), line(0.35, 0, 65), line(0, 0.55, 30), line(0.65, 0, 65)]
+    f = synthetic_field(domains_from_lines((1, 1), lines, [1.0] * 4), (1, 1), 128, 128, width=0.01, nt=2)
+    r = detect(f, 0.15, n_boot=100, width=False)
+    assert r.quality == "multiple"
+    found = sorted([r.angle_deg, r.verdict.runner_up_deg])
+    assert found == pytest.approx([30.0, 65.0], abs=1.0)

@@ -8,10 +8,11 @@ fitted angle and its error:
   separates it from a higher point (the topographic prominence, on the curve
   continued by its symmetries, period 180 degrees); the highest peak's col is the
   curve minimum. ``z = prominence / sqrt(sigma_peak^2 + sigma_col^2)``;
-- ``none``: no fitted peak, or ``z < Z_NONE`` (indistinguishable from noise), or an
-  angle error above ``ERR_NONE_DEG`` (the replicates find no stable direction);
+- ``none``: no fitted peak, or ``z < Z_NONE`` (indistinguishable from noise);
 - ``multiple``: a runner-up peak (farther than ``MIN_SEPARATION_DEG`` from the main
-  one) with ``z >= Z_NONE`` and at least half the main peak's prominence;
+  one) with ``z >= Z_RUNNER_UP`` and at least half the main peak's prominence (the
+  bootstrap then jumps between the peaks: the error bar is large);
+- ``none``: an angle error above ``ERR_NONE_DEG`` (the replicates find no stable direction);
 - ``weak``: ``z < Z_CLEAR``; or the angle error exceeds ``ERR_WEAK_DEG``; or the band
   is wide compared with the segment: the fitted peak's standard deviation exceeds
   ``PEAK_SIGMA_WEAK_DEG`` (measured: 10-17 deg for bands of width <= l / 4, where the
@@ -40,10 +41,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Verdict", "judge", "peaks", "Z_NONE", "Z_CLEAR", "ERR_WEAK_DEG", "ERR_NONE_DEG", "WIDTH_RATIO", "PEAK_SIGMA_WEAK_DEG",
+__all__ = ["Verdict", "judge", "peaks", "Z_NONE", "Z_RUNNER_UP", "Z_CLEAR", "ERR_WEAK_DEG", "ERR_NONE_DEG",
+           "WIDTH_RATIO", "PEAK_SIGMA_WEAK_DEG",
            "MIN_SEPARATION_DEG"]
 
 Z_NONE = 5.0
+Z_RUNNER_UP = 3.0
 Z_CLEAR = 8.0
 ERR_WEAK_DEG = 3.0
 ERR_NONE_DEG = 10.0
@@ -122,12 +125,12 @@ def judge(angles_deg, values, sigma, angle_deg: float, err_deg: float, fit_ok: b
         r_deg, r_z = best[0], float(z_of(best))
     if z < Z_NONE:
         return Verdict("none", f"peak prominence z = {z:.1f} < {Z_NONE:g} noise floors", float(z), r_deg, r_z)
+    if best is not None and r_z >= Z_RUNNER_UP and best[1] >= 0.5 * main[1]:
+        return Verdict("multiple", f"a second peak at {r_deg:g} deg (z = {r_z:.1f}) beside the main one "
+                       f"(z = {z:.1f})", float(z), r_deg, r_z)
     if err_deg > ERR_NONE_DEG:
         return Verdict("none", f"angle error {err_deg:.1f} deg > {ERR_NONE_DEG:g} deg: no stable direction",
                        float(z), r_deg, r_z)
-    if best is not None and r_z >= Z_NONE and best[1] >= 0.5 * main[1]:
-        return Verdict("multiple", f"a second peak at {r_deg:g} deg (z = {r_z:.1f}) beside the main one "
-                       f"(z = {z:.1f})", float(z), r_deg, r_z)
     on_grid = min(abs(angle_deg - g) for g in GRID_DIRECTIONS) <= max(2.0 * err_deg, step_deg)
     if on_grid and (mask == "nearest" or z < 2.0 * Z_CLEAR):
         why = "the nearest-value mask is grid-biased" if mask == "nearest" else f"z = {z:.1f} < {2 * Z_CLEAR:g}"
