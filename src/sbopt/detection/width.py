@@ -37,7 +37,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sbopt.detection.correlation import DetectionError, _mask, _offsets, _prepare, _region, check_segment
+from sbopt.detection.correlation import DetectionError, check_segment
+from sbopt.detection.segment_test import _mask, _offsets, _prepare, _region
 
 __all__ = ["BandWidth", "band_width", "normal_chords"]
 
