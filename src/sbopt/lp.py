@@ -29,13 +29,17 @@ Examples
 
 from __future__ import annotations
 
+import logging
 import os
 import sys
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 __all__ = ["LP", "LPResult", "Backend", "BACKENDS", "solve", "DEFAULT_BACKENDS"]
+
+log = logging.getLogger("sbopt")
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,7 +189,11 @@ def _clarabel(lp: LP) -> LPResult:
             cons.append(sign * x[cols] >= sign * bound[cols])
     prob = cp.Problem(cp.Minimize(np.asarray(lp.c, float) @ x), cons)
     try:
-        prob.solve(solver="CLARABEL")
+        with warnings.catch_warnings(record=True) as caught:  # the answer is checked, not its warnings
+            warnings.simplefilter("always")
+            prob.solve(solver="CLARABEL")
+        for w in caught:
+            log.info("lp: clarabel: %s", w.message)
     except (cp.error.SolverError, ValueError) as exc:
         return LPResult("error", backend="clarabel", message=f"Clarabel: {str(exc).splitlines()[0][:120]}")
     if prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and x.value is not None:

@@ -25,6 +25,7 @@ False
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Sequence
 
@@ -199,6 +200,19 @@ def _dedupe(solved):
     return unique, aliases
 
 
+def _nlp_summary(fam: Family, res: OptimizationResult, base_e: dict, rtol: float, atol: float) -> dict:
+    out = {"variables": res.n_vars, "constraints": res.n_cons, "iterations": res.iterations, "time_s": res.time_s,
+           "status": res.status}
+    if res.status == "evaluated at uniform cells":
+        meta = dict(fam.meta)
+        k = math.gcd(int(meta["q"]), int(meta["r"]))
+        base = f"lattice {int(meta['q']) // k}x{int(meta['r']) // k}"
+        out["base"] = base
+        if base in base_e:  # the independent check: the base lattice's own NLP optimum
+            out["agrees_with_base"] = bool(abs(res.dissipation - base_e[base]) <= atol + rtol * abs(base_e[base]))
+    return out
+
+
 def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: Iterable[Family] | None = None,
          rtol: float = RTOL, atol: float = ATOL, progress: bool = True, workers: int | None = 1,
          retries: int = DEFAULT_RETRIES, seed: int = 0, screen: bool = True) -> Ranking:
@@ -219,6 +233,7 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
                for o in outs}
     outcomes = tuple({"family": o.family, "verdict": verdict[o.family], "reason": o.reason, "status": o.status,
                       "attempts": o.attempts} for o in outs)
+    base_e = {fam.name: res.dissipation for fam, res in solved}
     groups = group_classes([r.dissipation for _, r in solved], rtol, atol)
     class_of = {i: c for c, g in enumerate(groups) for i in g}
     flat = {i: flat_parameters(solved[i][0], solved[i][1].theta, scene, solved[i][1].dissipation, rtol=rtol, atol=atol)
@@ -229,8 +244,7 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
             params=tuple(float(t) for t in res.theta), angles_deg=tuple(float(np.degrees(a)) for a in res.angles),
             dissipation=float(res.dissipation), stress_ratio=float(res.stress_ratio),
             realizable=bool(res.check.realizable), class_id=class_of[i], degenerate=res.degenerate,
-            nlp={"variables": res.n_vars, "constraints": res.n_cons, "iterations": res.iterations,
-                 "time_s": res.time_s},
+            nlp=_nlp_summary(fam, res, base_e, rtol, atol),
             aliases=tuple(aliases[i]), flat_params=flat.get(i, ()),
         )
         for i, (fam, res) in enumerate(solved)

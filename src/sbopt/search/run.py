@@ -4,9 +4,12 @@ For each family, in this order (the first that applies decides):
 
 1. :func:`sbopt.search.screen.topology_verdict`: ``"not_admissible"`` (a proof, no NLP).
 2. :func:`sbopt.search.screen.steepness_verdict`: ``"not_realizable"`` (a proof, no NLP).
-3. The NLP (:class:`sbopt.nlp.FamilySolver`) from the family's start. A result counts when the
+3. With frictionless walls, a q x r lattice with ``k = gcd(q, r) > 1``: one evaluation at its
+   uniform cells (:func:`_evaluated_multiple`; the ranking compares it with lattice
+   ``q/k x r/k``), instead of the NLP; if that layout is not realizable, the NLP decides.
+4. The NLP (:class:`sbopt.nlp.FamilySolver`) from the family's start. A result counts when the
    NLP succeeded and the evaluator finds the layout at its optimum realizable.
-4. Otherwise up to ``retries`` further starts, random points of the family drawn with a seed
+5. Otherwise up to ``retries`` further starts, random points of the family drawn with a seed
    fixed by ``seed`` and the family's name (so the outcome does not depend on the worker or the
    order), each solved the same way; the best counts. When none does, the outcome is
    ``"solver_failed"`` with the reason and IPOPT's status of every attempt: a family the
@@ -24,6 +27,7 @@ every number of workers (only timings differ).
 from __future__ import annotations
 
 import logging
+import math
 import os
 import sys
 import time
@@ -35,6 +39,7 @@ from typing import Sequence
 import numpy as np
 
 from sbopt.arrangement import ConfigurationError
+from sbopt.evaluate import evaluate
 from sbopt.families.base import Family
 from sbopt.families.spec import family_from_spec, family_spec
 from sbopt.nlp import FamilySolver, OptimizationResult
@@ -100,6 +105,39 @@ def _attempt(family: Family, scene: Scene, theta0) -> tuple[OptimizationResult |
     return None, why, res.status
 
 
+def _multiple_of(family: Family) -> tuple[int, int, int] | None:
+    """``(k, q / k, r / k)`` for a q x r lattice with ``k = gcd(q, r) > 1``, else None."""
+    if family.kind != "lattice":
+        return None
+    meta = dict(family.meta)
+    q, r = int(meta["q"]), int(meta["r"])
+    k = math.gcd(q, r)
+    return (k, q // k, r // k) if k > 1 else None
+
+
+def _evaluated_multiple(family: Family, scene: Scene, base: tuple[int, int, int]) -> OptimizationResult | None:
+    """The lattice (kq, kr) with frictionless walls: its band angle is that of (q, r), and with uniform
+    cells every offset gives e_d(atan(q/r tan beta)) (the paper's degeneracy), which (q, r) reaches at
+    its optimum. One evaluation at the uniform cells stands in for the NLP over 2(kq + kr) - 3
+    parameters; the ranking compares the value with lattice q x r's optimum. None when the
+    evaluation is not realizable (then the NLP decides)."""
+    theta = np.asarray(family.theta0, float)
+    t0 = time.perf_counter()
+    cfg = family.configuration(theta, scene.box)
+    ev = evaluate(scene, cfg)
+    if not ev.realizable:
+        return None
+    k, q, r = base
+    note = (f"a multiple (k = {k}) of lattice {q}x{r}: evaluated at its uniform cells (offset a = {theta[-1]:g}) "
+            "instead of solved; with frictionless walls every offset of the uniform cells gives the same e")
+    return OptimizationResult(
+        family=family.name, label=family.label(theta), status="evaluated at uniform cells", success=True,
+        iterations=0, time_s=time.perf_counter() - t0, theta=theta, angles=np.asarray(cfg.angles),
+        dissipation=float(ev.dissipation), stress_ratio=1.0 + float(ev.dissipation),
+        stress_ratio_walls=float(ev.stress_ratio), n_vars=0, n_cons=0, values={"theta": theta}, check=ev,
+        configuration=cfg, notes=(note,))
+
+
 def _decide(family: Family, scene: Scene, retries: int, seed: int, screen: bool = True) -> Outcome:
     t0 = time.perf_counter()
     why = topology_verdict(family) if screen else None
@@ -108,6 +146,12 @@ def _decide(family: Family, scene: Scene, retries: int, seed: int, screen: bool 
     why = steepness_verdict(family, scene) if screen else None
     if why:
         return Outcome(family.name, "not_realizable", why, time_s=time.perf_counter() - t0)
+    base = _multiple_of(family) if screen and not scene.walls.frictional else None
+    if base is not None:
+        res = _evaluated_multiple(family, scene, base)
+        if res is not None:
+            return Outcome(family.name, "solved", status=res.status, attempts=1,
+                           time_s=time.perf_counter() - t0, result=res)
     rng = np.random.default_rng([seed, zlib.crc32(family.name.encode())])
     starts = [None] + ([family.random_theta(rng) for _ in range(retries)] if family.n_params else [])
     best, reasons, statuses = None, [], []
