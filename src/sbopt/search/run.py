@@ -55,6 +55,12 @@ VERDICTS = ("optimal", "alias", "not_admissible", "not_realizable", "solver_fail
 #: Further starts a family gets before it is reported as ``solver_failed``.
 DEFAULT_RETRIES = 2
 
+#: IPOPT's iteration cap per pass in the search. Measured: every successful family NLP of
+#: ``sbopt rank`` at 4x4/3 and at 8x8/6 (tan(beta) = 0.6, mu = 0.2176; 25 and 94 families) took
+#: at most 143 iterations in all; a family that is still going after 400 is failing (the cap of a
+#: single ``sbopt optimize`` stays IPOPT's 1000).
+SEARCH_OPTIONS = {"ipopt.max_iter": 400}
+
 _SOLVERS: dict[str, FamilySolver] = {}  # per process: one solver (compiled NLPs) per family
 
 
@@ -86,7 +92,7 @@ def default_workers() -> int:
 def _solver(family: Family) -> FamilySolver:
     if family.name not in _SOLVERS:
         # the search drops unsuccessful NLP results unread: no evaluator run at their theta*
-        _SOLVERS[family.name] = FamilySolver(family, check_failed=False)
+        _SOLVERS[family.name] = FamilySolver(family, options=SEARCH_OPTIONS, check_failed=False)
     return _SOLVERS[family.name]
 
 
