@@ -192,6 +192,9 @@ def build_parser() -> argparse.ArgumentParser:
     from sbopt.fitting_command import add_parser as add_fit
 
     add_fit(sub)
+    from sbopt.dem.command import add_parsers as add_dem
+
+    add_dem(sub)
     return p
 
 
@@ -218,6 +221,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except RuntimeError as exc:  # valid input the numerics could not finish (e.g. the mechanism cap)
         print(f"sbopt: failed: {exc}", file=sys.stderr)
         return 1
+    if isinstance(result, dict) and "_text" in result:  # a --summary table (sbopt compare)
+        print(result["_text"])
+        return 0
     json.dump(result, sys.stdout, indent=2, allow_nan=False)
     sys.stdout.write("\n")
     return 0
