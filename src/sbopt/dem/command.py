@@ -85,8 +85,8 @@ def add_parsers(subparsers) -> None:
     c.add_argument("--segment", type=float, default=10.0, help="detection segment, mean diameters (default 10, "
                                                                 "at most 0.4 of the smaller box side)")
     c.add_argument("--no-detection", action="store_true", help="skip the band-angle detection")
-    c.add_argument("--max-cells", type=int, default=2, help="rank: lattices up to N x N (default 2)")
-    c.add_argument("--max-reflections", type=int, default=1, help="rank: reflecting paths up to K (default 1)")
+    c.add_argument("--max-cells", type=int, default=3, help="rank: lattices up to N x N (default 3)")
+    c.add_argument("--max-reflections", type=int, default=2, help="rank: reflecting paths up to K (default 2)")
     c.add_argument("--summary", action="store_true", help="print a table instead of the JSON")
     c.add_argument("--figure", default=None, help="write the figure (intensity map + prediction, s against strain)")
     c.set_defaults(func=run_compare)

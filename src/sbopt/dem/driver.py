@@ -17,8 +17,16 @@ Stages (``stage`` column of ``walls.txt``):
    (``Ly = Ly0 exp(-rate t)``), the walls normal to x are servo-controlled to ``sigma_xx =
    pressure``; the dump is written every ``dump_strain`` of axial strain.
 
-Servo: a proportional-integral law on the lateral strain rate,
-``rate_x = G_P e + G_I int e dt``, ``e = (sigma - pressure) / pressure``, clipped to 0.05.
+Servo: a proportional-integral law on the outward velocity of each servo-controlled wall,
+``v = v_ff + G (e + int e dt / tau_i)``, ``e = (sigma - pressure) / pressure``,
+``G = pressure / (kn tau)``: a wall pressing on its layer of discs changes the stress at the
+rate ``kn v`` (per unit length, mean diameter 1), so the error relaxes with the time ``tau``
+(0.2 time units, ten chunks: stable with the one-chunk delay). The feed-forward ``v_ff`` is
+the volume-conserving lateral velocity ``rate Lx / 2`` in the shearing stage (0 before), so the
+integral term only has to learn the dilatancy. In the compaction, until the stress on a pair
+of walls first reaches 50 % of the target, that pair closes at the strain rate 0.01 (at most
+0.1 per wall). ``|v| <= 0.05``, without integration while clipped (anti-windup). The compaction ends when the mean error over the last unit
+of time is below 1 % for both pairs.
 """
 
 from __future__ import annotations
@@ -40,7 +48,7 @@ from sbopt.errors import InputError
 __all__ = ["lammps_available", "require_lammps", "simulate", "INSTALL_HINT", "SERVO"]
 
 INSTALL_HINT = 'pip install -e ".[dem]"  (or: pip install lammps mpich)'
-SERVO = {"gain_p": 0.004, "gain_i": 0.002, "max_rate": 0.05, "fast_rate": 0.01, "fast_below": 0.2,
+SERVO = {"tau": 0.2, "tau_i": 1.0, "max_velocity": 0.05, "fast_rate": 0.01, "fast_velocity": 0.1, "fast_below": 0.5,
          "relax_time": 5.0, "compaction_tol": 0.01, "compaction_max_time": 400.0}
 WALLS = ("xl", "xh", "yl", "yh")
 _NORMAL = {"xl": (1, 0), "xh": (-1, 0), "yl": (0, 1), "yh": (0, -1)}
@@ -83,13 +91,13 @@ def require_lammps() -> str:
 
 
 def _initial_discs(p: SimParams):
-    """Diameters and lattice positions (spacing 1.25 d_max, random sites) in a box of the aspect ratio."""
+    """Diameters and lattice positions (spacing 1.01 d_max, random sites) in a box of the aspect ratio."""
     rng = np.random.default_rng(p.seed)
     dmin, dmax = 1 - p.polydispersity / 2, 1 + p.polydispersity / 2
     d = rng.uniform(dmin, dmax, p.particles)
-    a = 1.05 * dmax
+    a = 1.01 * dmax
     ny = nx = 0
-    lx = math.sqrt(p.particles * a * a / (0.8 * p.aspect))
+    lx = math.sqrt(p.particles * a * a / (0.95 * p.aspect))
     while True:
         nx, ny = int(lx // a), int(lx * p.aspect // a)
         if nx * ny >= p.particles and nx >= 2 and ny >= 2:
@@ -125,6 +133,7 @@ class _Biaxial:
         self.rows.write("# " + HEADER + "\n")
         self.n_rows = 0
         self.integral = {"x": 0.0, "y": 0.0}
+        self.touched = {"x": False, "y": False}
         self.ref = None  # stage-3 reference lengths
 
     def cmd(self, text: str, record: bool = True) -> None:
@@ -145,6 +154,7 @@ class _Biaxial:
         self.pos = dict(zip(WALLS, box))
         self.pos0 = dict(self.pos)
         lx, ly = box[1], box[3]
+        self.ref0 = (lx, ly)
         sim = (-0.6 * lx, 1.6 * lx, -0.3 * ly, 1.3 * ly)
         _write_data(self.out / "initial.data", d, x, y, sim)
         self.cmd(f"""
@@ -203,7 +213,11 @@ class _Biaxial:
             self.cmd(f"variable d{w} equal {self.pos[w] - self.pos0[w]:.12g}+({self.vel[w]:.12g})*(time-{t:.12g})",
                      record=first)
         c = self.p.steps_per_row
+        if first:
+            self.cmd(f"log {self.out / 'log.lammps'} append")
         self.cmd(f"run {c}" + ("" if first else " pre no post no"), record=first)
+        if first:
+            self.cmd("log none")  # the per-chunk runs would fill the log; the set-up is in it
         dt = c * self.p.timestep
         for w in WALLS:
             self.pos[w] += self.vel[w] * dt
@@ -214,18 +228,26 @@ class _Biaxial:
         return {"sxx": (f["xl"] - f["xh"]) / (2 * ly), "syy": (f["yl"] - f["yh"]) / (2 * lx),
                 "ncx": n["xl"] + n["xh"], "ncy": n["yl"] + n["yh"], "lx": lx, "ly": ly}
 
-    def servo(self, axis: str, sigma: float, dt: float, fast: bool) -> float:
-        """Outward strain rate of the walls normal to ``axis`` (PI law of the module docstring)."""
-        s = SERVO
-        e = (sigma - self.p.pressure) / self.p.pressure
-        if fast and sigma < s["fast_below"] * self.p.pressure:
-            return -s["fast_rate"]
-        self.integral[axis] += e * dt
-        rate = s["gain_p"] * e + s["gain_i"] * self.integral[axis]
-        return float(np.clip(rate, -s["max_rate"], s["max_rate"]))
+    def servo(self, axis: str, sigma: float, dt: float, length: float, fast: bool, v_ff: float = 0.0) -> float:
+        """Outward velocity of each wall normal to ``axis`` (PI law of the module docstring)."""
+        s, p = SERVO, self.p
+        e = (sigma - p.pressure) / p.pressure
+        if fast and not self.touched[axis]:
+            if sigma < s["fast_below"] * p.pressure:
+                # one strain rate for both pairs (the aspect ratio is kept), at most fast_velocity per wall
+                rate = min(s["fast_rate"], 2 * s["fast_velocity"] / max(self.ref0))
+                return -rate * length / 2
+            self.touched[axis] = True
+        g = p.pressure / (p.kn * s["tau"])
+        trial = self.integral[axis] + e * dt
+        v = v_ff + g * (e + trial / s["tau_i"])
+        if abs(v) <= s["max_velocity"]:  # anti-windup: no integration while the velocity is clipped
+            self.integral[axis] = trial
+        return float(np.clip(v, -s["max_velocity"], s["max_velocity"]))
 
-    def set_rates(self, rate_x: float, rate_y: float, lx: float, ly: float) -> None:
-        self.vel = {"xl": -rate_x * lx / 2, "xh": rate_x * lx / 2, "yl": -rate_y * ly / 2, "yh": rate_y * ly / 2}
+    def set_velocities(self, vx: float, vy: float) -> None:
+        """Outward velocities of the walls normal to x and to y."""
+        self.vel = {"xl": -vx, "xh": vx, "yl": -vy, "yh": vy}
 
     def record(self, stage: int, r: dict) -> None:
         step = int(self.lmp.get_thermo("step"))
@@ -244,19 +266,18 @@ class _Biaxial:
         s, dt = SERVO, self.p.steps_per_row * self.p.timestep
         self.integral = {"x": 0.0, "y": 0.0}
         t_end = self.now() + (mu_w_time if mu_w_time is not None else s["compaction_max_time"])
-        ok_since, first = None, True
+        first, recent, window = True, [], max(1, int(round(1.0 / dt)))
         while self.now() < t_end - 1e-9:
             r = self.chunk(first=first)
             first = False
             self.record(stage, r)
-            rx = self.servo("x", r["sxx"], dt, fast=stage == 1)
-            ry = self.servo("y", r["syy"], dt, fast=stage == 1)
-            self.set_rates(rx, ry, r["lx"], r["ly"])
-            if mu_w_time is None:
-                good = abs(r["sxx"] / self.p.pressure - 1) < s["compaction_tol"] and abs(
-                    r["syy"] / self.p.pressure - 1) < s["compaction_tol"]
-                ok_since = (ok_since or self.now()) if good else None
-                if ok_since is not None and self.now() - ok_since >= 2.0:
+            vx = self.servo("x", r["sxx"], dt, r["lx"], fast=stage == 1)
+            vy = self.servo("y", r["syy"], dt, r["ly"], fast=stage == 1)
+            self.set_velocities(vx, vy)
+            if mu_w_time is None and all(self.touched.values()):
+                recent = (recent + [(r["sxx"], r["syy"])])[-window:]
+                m = np.mean(recent, axis=0) / self.p.pressure - 1
+                if len(recent) == window and np.all(np.abs(m) < s["compaction_tol"]):
                     return 0
         if mu_w_time is None:
             raise RuntimeError(f"isotropic compaction did not reach the pressure within "
@@ -276,8 +297,9 @@ class _Biaxial:
         first = True
         with tqdm(total=n_chunks, desc="shear", unit="chunk", file=sys.stderr, disable=not progress) as bar:
             for _ in range(n_chunks):
-                rx = self.servo("x", r["sxx"], dt, fast=False) if not first else 0.0
-                self.set_rates(rx, -p.strain_rate, r["lx"], r["ly"])
+                v_ff = p.strain_rate * r["lx"] / 2
+                vx = self.servo("x", r["sxx"], dt, r["lx"], fast=False, v_ff=v_ff) if not first else v_ff
+                self.set_velocities(vx, -p.strain_rate * r["ly"] / 2)
                 r = self.chunk(first=first)
                 first = False
                 self.record(3, r)
