@@ -134,3 +134,20 @@ def test_existing_out_is_refused(capsys, tmp_path):
     code, out, err = run(capsys, "simulate", "--particles", "100", "--out", str(tmp_path / "x"))
     assert code == 2 and "not empty" in err
     assert (tmp_path / "x" / "f").read_text() == "keep me"
+
+
+def test_ensemble_plumbing_on_a_dask_cluster(capsys, tmp_path, monkeypatch):
+    """--scheduler: every (aspect, seed) pair goes to the cluster once, results come back in order (no LAMMPS:
+    the run itself is replaced by a stand-in that records its parameters)."""
+    from dask.distributed import LocalCluster
+
+    from sbopt.dem import command
+
+    monkeypatch.setattr(driver, "require_lammps", lambda: "stand-in")
+    monkeypatch.setattr(command, "_one", lambda p, out, progress: {"out": out, "parameters": p.to_dict()})
+    with LocalCluster(n_workers=1, processes=False, dashboard_address=None) as cluster:
+        code, out, err = run(capsys, "simulate", "--particles", "60", "--aspect", "0.5,2", "--seed", "0:2",
+                             "--out", str(tmp_path / "ens"), "--scheduler", cluster.scheduler_address)
+    assert code == 0, err
+    got = [(r["parameters"]["aspect"], r["parameters"]["seed"]) for r in json.loads(out)["runs"]]
+    assert got == [(0.5, 0), (0.5, 1), (2.0, 0), (2.0, 1)]

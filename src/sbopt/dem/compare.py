@@ -14,7 +14,8 @@ realisations of one aspect ratio) and the X and incomplete-X fits of
 :func:`sbopt.fitting.fit`.
 
 The prediction (:func:`predict`) is :func:`sbopt.ranking.rank` on the scene of the
-measured aspect ratio, with ``mu`` from the incomplete-X fit when there is one, else
+measured aspect ratio (one per initial aspect ratio of an ensemble, at the mean window
+aspect of its runs), with ``mu`` from the incomplete-X fit when there is one, else
 from the measured ``s`` (exact for frictionless walls only: said in ``assumptions``),
 and the macroscopic wall friction from the fit, else the one given (default 0).
 """
@@ -176,8 +177,11 @@ def predict(aspect: float | None, mu: float, mu_w: float, max_cells: int = 2, ma
 def _frictional_points(entries: list[dict]) -> list[dict]:
     by: dict[float, list[dict]] = {}
     for e in entries:
-        key = round(float(e["source"].get("aspect_initial", e["aspect"])), 6)
-        by.setdefault(key, []).append(e)
+        t0 = e["source"].get("aspect_initial")
+        t0 = e["aspect"] if t0 is None else t0
+        if t0 is None:
+            continue  # no aspect ratio known: the run cannot be placed on s(tan beta)
+        by.setdefault(round(float(t0), 6), []).append(e)
     pts = []
     for key in sorted(by):
         grp = by[key]
@@ -237,6 +241,9 @@ def compare_runs(entries: list[dict], wall_friction: float | None = None, max_ce
            "window": {"rule": entries[0]["window"]["rule"],
                       "per_run": [e["window"]["strain"] for e in entries]}}
     mw_micro = [float(e["source"].get("wall_friction_micro", 0.0) or 0.0) for e in entries]
+    if any(m > 0 for m in mw_micro) and any(m == 0 for m in mw_micro):
+        raise InputError("compare: frictionless and frictional runs mixed; compare them separately "
+                         f"(wall_friction_micro of the runs: {sorted(set(mw_micro))})")
     frictional = any(m > 0 for m in mw_micro) or (wall_friction or 0.0) > 0
     mu_p, mw_p, notes = mu, float(wall_friction or 0.0), []
     if frictional:
@@ -251,7 +258,12 @@ def compare_runs(entries: list[dict], wall_friction: float | None = None, max_ce
                                                                            else "0 (not given)"))
     else:
         notes.append("frictionless walls: mu from the pooled s, mu_w = 0")
-    aspects = sorted({round(e["aspect"], 3) for e in entries if e.get("aspect") is not None})
+    groups: dict[float, list[float]] = {}  # one prediction per initial aspect: at the mean window aspect
+    for e in entries:
+        if e.get("aspect") is not None:
+            t0 = e["source"].get("aspect_initial")
+            groups.setdefault(round(float(e["aspect"] if t0 is None else t0), 6), []).append(e["aspect"])
+    aspects = [float(np.mean(groups[k])) for k in sorted(groups)]
     preds = [predict(t, mu_p, mw_p, max_cells, max_reflections, notes) for t in aspects] or [
         predict(None, mu_p, mw_p)]
     out["_best"] = [p.pop("_best", None) for p in preds]
