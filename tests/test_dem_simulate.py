@@ -151,3 +151,20 @@ def test_ensemble_plumbing_on_a_dask_cluster(capsys, tmp_path, monkeypatch):
     assert code == 0, err
     got = [(r["parameters"]["aspect"], r["parameters"]["seed"]) for r in json.loads(out)["runs"]]
     assert got == [(0.5, 0), (0.5, 1), (2.0, 0), (2.0, 1)]
+
+
+def test_scene_file_feeds_simulate(tmp_path, capsys):
+    from pathlib import Path
+
+    from sbopt.dem.params import from_scene_file
+
+    scene = Path(__file__).parents[1] / "models" / "scenes" / "dem-biaxial.toml"
+    p = SimParams(**from_scene_file(scene))
+    assert (p.particles, p.aspect, p.mu_micro, p.wall_friction_micro) == (400, 1.0, 0.3, 0.0)
+    # a flag overrides the file; a bad value is named with its flag
+    code, out, err = run(capsys, "simulate", "--scene", str(scene), "--particles", "20000000", "--out", str(tmp_path / "x"))
+    assert code == 2 and "--particles must be an integer in [50, 20000]" in err
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[scene]\nwidth = 1\nheight = 2\nmu = 0.3\n[dem]\nparticle = 100\n')
+    code, out, err = run(capsys, "simulate", "--scene", str(bad), "--out", str(tmp_path / "y"))
+    assert code == 2 and "unknown key(s) ['particle']" in err and err.count("\n") == 1
