@@ -168,3 +168,22 @@ def test_scene_file_feeds_simulate(tmp_path, capsys):
     bad.write_text('[scene]\nwidth = 1\nheight = 2\nmu = 0.3\n[dem]\nparticle = 100\n')
     code, out, err = run(capsys, "simulate", "--scene", str(bad), "--out", str(tmp_path / "y"))
     assert code == 2 and "unknown key(s) ['particle']" in err and err.count("\n") == 1
+
+
+def test_a_failed_ensemble_member_is_reported_after_the_others_ran(capsys, tmp_path, monkeypatch):
+    from sbopt.dem import command
+
+    ran = []
+
+    def fake(p, out, progress):
+        ran.append(p.seed)
+        if p.seed == 1:
+            raise RuntimeError("isotropic compaction did not reach the pressure")
+        return {"out": out, "parameters": p.to_dict()}
+
+    monkeypatch.setattr(driver, "require_lammps", lambda: "stand-in")
+    monkeypatch.setattr(command, "_one", fake)
+    code, out, err = run(capsys, "simulate", "--particles", "60", "--seed", "0:3", "--out", str(tmp_path / "e"))
+    assert ran == [0, 1, 2]
+    assert code == 1 and out == "" and err.count("\n") == 1
+    assert "1 of 3 runs failed" in err and "compaction" in err

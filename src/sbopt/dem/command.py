@@ -111,6 +111,14 @@ def _one(params, out: str, progress: bool) -> dict:
     return {"out": out, "parameters": params.to_dict(), "run": simulate(params, out, progress=progress)}
 
 
+def _one_safe(params, out: str, progress: bool) -> dict:
+    """One ensemble member; a failure is returned (and reported after all members ran), not raised."""
+    try:
+        return _one(params, out, progress)
+    except (InputError, RuntimeError) as exc:
+        return {"out": out, "parameters": params.to_dict(), "error": str(exc)}
+
+
 def run_simulate(args) -> dict:
     from sbopt.dem.driver import require_lammps
 
@@ -130,15 +138,18 @@ def run_simulate(args) -> dict:
         from dask.distributed import Client
 
         with Client(args.scheduler) as client:
-            futs = client.map(_one, plist, outs, [False] * len(plist), pure=False)
+            futs = client.map(_one_safe, plist, outs, [False] * len(plist), pure=False)
             results = client.gather(futs)
     elif args.workers > 1:
         from concurrent.futures import ProcessPoolExecutor
 
         with ProcessPoolExecutor(max_workers=args.workers) as ex:
-            results = list(ex.map(_one, plist, outs, [False] * len(plist)))
+            results = list(ex.map(_one_safe, plist, outs, [False] * len(plist)))
     else:
-        results = [_one(p, o, progress) for p, o in zip(plist, outs)]
+        results = [_one_safe(p, o, progress) for p, o in zip(plist, outs)]
+    failed = [r for r in results if "error" in r]
+    if failed:  # the complete run directories stay usable by sbopt compare
+        raise RuntimeError(f"{len(failed)} of {len(results)} runs failed; first: {failed[0]['error']}")
     return {"out": str(root), "runs": results}
 
 

@@ -323,6 +323,15 @@ def simulate(p: SimParams, out: str | Path, progress: bool = False) -> dict:
                                      "steps_per_row": p.steps_per_row, "dump_steps": p.dump_steps,
                                      "shear_steps": p.shear_steps, "inertial_number": p.inertial_number})
     t0, cpu0 = time.perf_counter(), time.process_time()
+    try:
+        return _run_stages(p, out, t0, cpu0)
+    except (InputError, RuntimeError):
+        raise
+    except Exception as exc:  # the LAMMPS module raises plain Exception (lost atoms, bad command, ...)
+        raise RuntimeError(f"LAMMPS failed in {out}: {str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__}") from None
+
+
+def _run_stages(p: SimParams, out: Path, t0: float, cpu0: float) -> dict:
     b = _Biaxial(p, out)
     try:
         b.setup()
