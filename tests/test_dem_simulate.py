@@ -32,11 +32,11 @@ def run(capsys, *argv):
 
 @pytest.fixture(scope="module")
 def small_run(tmp_path_factory):
-    """100 discs, 3 % axial strain (about 30000 shear steps plus the compaction)."""
+    """100 discs, 8 % axial strain (80000 shear steps plus the compaction; about 10 s on one core)."""
     if not HAVE_LAMMPS:
         pytest.skip(f"LAMMPS not importable ({WHY})")
     out = tmp_path_factory.mktemp("dem") / "run"
-    code = main(["simulate", "--particles", "100", "--aspect", "1.2", "--strain", "0.03", "--seed", "5",
+    code = main(["simulate", "--particles", "100", "--aspect", "1.2", "--strain", "0.08", "--seed", "5",
                  "--out", str(out), "--no-progress"])
     assert code == 0
     return out
@@ -58,7 +58,7 @@ def test_simulate_writes_a_complete_run_directory(small_run):
     ly = st3[:, 8] - st3[:, 7]
     ly0 = ly[0] * math.exp(st3[0, 3])
     assert np.allclose(st3[:, 3], np.log(ly0 / ly), atol=1e-7)
-    assert st3[-1, 3] == pytest.approx(0.03, abs=p.strain_rate * p.timestep * p.steps_per_row)
+    assert st3[-1, 3] == pytest.approx(0.08, abs=p.strain_rate * p.timestep * p.steps_per_row)
     assert np.allclose(np.diff(st3[:, 3]), p.strain_rate * p.timestep * p.steps_per_row, rtol=1e-3)
     # the servo holds sigma_xx at the target on average (1 = --pressure default), within 10 %
     assert np.mean(st3[:, 9]) == pytest.approx(p.pressure, rel=0.1)
@@ -75,7 +75,7 @@ def test_simulate_writes_a_complete_run_directory(small_run):
 @needs_lammps
 def test_compare_on_the_simulated_run(small_run, capsys, tmp_path):
     fig = tmp_path / "cmp.png"
-    code, out, err = run(capsys, "compare", str(small_run), "--block-strain", "0.002", "--max-cells", "2",
+    code, out, err = run(capsys, "compare", str(small_run), "--block-strain", "0.004", "--max-cells", "2",
                          "--max-reflections", "1", "--figure", str(fig))
     assert code == 0, err
     r = json.loads(out)

@@ -324,14 +324,14 @@ def simulate(p: SimParams, out: str | Path, progress: bool = False) -> dict:
                                      "shear_steps": p.shear_steps, "inertial_number": p.inertial_number})
     t0, cpu0 = time.perf_counter(), time.process_time()
     try:
-        return _run_stages(p, out, t0, cpu0)
-    except (InputError, RuntimeError):
-        raise
+        return _run_stages(p, out, t0, cpu0, progress)
     except Exception as exc:  # the LAMMPS module raises plain Exception (lost atoms, bad command, ...)
+        if not (type(exc) is Exception or type(exc).__module__.startswith("lammps")):
+            raise
         raise RuntimeError(f"LAMMPS failed in {out}: {str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__}") from None
 
 
-def _run_stages(p: SimParams, out: Path, t0: float, cpu0: float) -> dict:
+def _run_stages(p: SimParams, out: Path, t0: float, cpu0: float, progress: bool) -> dict:
     b = _Biaxial(p, out)
     try:
         b.setup()
