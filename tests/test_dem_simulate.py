@@ -187,3 +187,12 @@ def test_a_failed_ensemble_member_is_reported_after_the_others_ran(capsys, tmp_p
     assert ran == [0, 1, 2]
     assert code == 1 and out == "" and err.count("\n") == 1
     assert "1 of 3 runs failed" in err and "compaction" in err
+
+
+def test_work_estimate_refuses_what_cannot_finish(capsys, tmp_path):
+    # 20000 discs to 40 % strain at the strain rate 1e-5: 4e7 steps each, about 67 CPU hours by the estimate
+    p = SimParams(particles=20000, strain=0.4, strain_rate=1e-5)
+    assert p.estimated_cpu_s == pytest.approx(20000 * (0.4 / 1e-5 / 1e-3 + 1e5) * 0.3e-6, rel=1e-3)
+    code, out, err = run(capsys, "simulate", "--particles", "20000", "--strain", "0.4", "--strain-rate", "1e-5",
+                         "--out", str(tmp_path / "x"))
+    assert code == 2 and "CPU hours" in err and "--max-hours 24" in err and err.count("\n") == 1

@@ -64,6 +64,8 @@ def add_parsers(subparsers) -> None:
     s.add_argument("--out", required=True, help="run directory (new), or the parent of an ensemble's directories")
     s.add_argument("--workers", type=int, default=1, help="local processes for an ensemble (default 1)")
     s.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler (ensemble)")
+    s.add_argument("--max-hours", type=float, default=24.0, help="refuse an ensemble whose estimated CPU time "
+                                                                    "exceeds this (default 24)")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     s.set_defaults(func=run_simulate)
 
@@ -125,6 +127,13 @@ def run_simulate(args) -> dict:
     if args.workers < 1:
         raise InputError(f"--workers must be >= 1, got {args.workers}")
     plist = _sim_params(args)  # validates every run before any starts
+    work = sum(p.estimated_cpu_s for p in plist)
+    if not (math.isfinite(args.max_hours) and args.max_hours > 0):
+        raise InputError(f"--max-hours must be a finite number > 0, got {args.max_hours}")
+    if work > args.max_hours * 3600:
+        raise InputError(f"the {len(plist)} run(s) need about {work / 3600:.3g} CPU hours (estimate), more than "
+                         f"--max-hours {args.max_hours:g}; use fewer particles, a smaller --strain or a larger "
+                         "--strain-rate, or raise --max-hours")
     require_lammps()
     progress = not args.no_progress and sys.stderr.isatty()
     if len(plist) == 1:

@@ -18,11 +18,20 @@ measured aspect ratio (one per initial aspect ratio of an ensemble, at the mean 
 aspect of its runs), with ``mu`` from the incomplete-X fit when there is one, else
 from the measured ``s`` (exact for frictionless walls only: said in ``assumptions``),
 and the macroscopic wall friction from the fit, else the one given (default 0).
+
+Examples
+--------
+>>> (mu, se_mu), (alpha, se_alpha) = mu_alpha(3.0, 0.0)   # sin(phi) = 1/2
+>>> round(mu ** 2, 12), round(alpha, 9)
+(0.333333333333, 60.0)
+>>> weighted_mean([1.0, 3.0], [1.0, 1.0])[:2]   # equal weights: the plain mean, error 1 / sqrt(2)
+(2.0, 0.7071067811865475)
 """
 
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -106,6 +115,11 @@ def detect_angle(dump: str | Path, series: WallSeries, st: SteadyState, settings
     from sbopt.detection.detect import detect
     from sbopt.detection.particles import coarse_grain_each, read_lammps_dump
 
+    size = Path(dump).stat().st_size if Path(dump).is_file() else 0
+    avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else None
+    if avail and 4 * size > avail:  # the text reader holds the lines and the arrays: about 4x the file
+        raise InputError(f"{dump}: {size / 2**30:.2f} GiB; reading it needs about {4 * size / 2**30:.1f} GiB, "
+                         f"{avail / 2**30:.1f} GiB free: pass a dump of the steady-state frames only")
     parts = read_lammps_dump(dump)
     keep, boxes, note = _frames_in_window(parts, series, st)
     out = {"frames": len(keep), "frames_in_dump": parts.nt, "kernel_d": settings.kernel_d, "note": note}

@@ -114,6 +114,12 @@ class SimParams:
         return max(c, int(round(self.dump_strain / self.strain_rate / self.timestep / c)) * c)
 
     @property
+    def estimated_cpu_s(self) -> float:
+        """Work estimate: ``particles x steps x 0.3 us`` (measured: 0.25 us per disc and step on one core,
+        docs/dem-validation.md); the compaction is counted as 100 time units."""
+        return self.particles * (self.shear_steps + 100.0 / self.timestep) * 0.3e-6
+
+    @property
     def inertial_number(self) -> float:
         """``I = eps_dot d sqrt(rho / P)`` with mean diameter 1 and areal density 1."""
         return self.strain_rate * math.sqrt(1.0 / self.pressure)
