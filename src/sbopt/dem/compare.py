@@ -58,11 +58,14 @@ class DetectionSettings:
 
 
 def public(obj):
-    """A copy of ``obj`` without the private ``_``-keys (arrays and objects kept for the figure)."""
+    """A copy of ``obj`` without the private ``_``-keys (arrays and objects kept for the figure);
+    a non-finite float becomes ``None`` (JSON null: "not determined"), never a NaN in the output."""
     if isinstance(obj, dict):
         return {k: public(v) for k, v in obj.items() if not (isinstance(k, str) and k.startswith("_"))}
-    if isinstance(obj, list):
+    if isinstance(obj, (list, tuple)):
         return [public(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
     return obj
 
 
