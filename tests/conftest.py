@@ -1,5 +1,10 @@
 import os
 import sys
+import tempfile
+
+# the compiled-NLP cache of a test run lives in a folder of its own (cold at every run, nothing
+# written to the user's cache)
+os.environ["SBOPT_CACHE_DIR"] = tempfile.mkdtemp(prefix="sbopt-test-cache-")
 
 import matplotlib
 

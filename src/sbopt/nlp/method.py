@@ -129,11 +129,12 @@ class FamilySolver:
     def solve(self, scene: Scene, theta0=None, warm: OptimizationResult | None = None,
               multistart: int = 0, seed: int | None = None, symmetry: str | None = None) -> OptimizationResult:
         """Best result over the start ``theta0`` (or the family's default, or ``warm``) and
-        ``multistart`` random starts drawn with ``seed``; ``symmetry`` overrides the solver's mode."""
+        ``multistart`` random starts drawn with ``seed`` (None: 0; the symmetry-breaking check draws its
+        direction from the same generator); ``symmetry`` overrides the solver's mode."""
         fam = self.family
         mode = self.symmetry if symmetry is None else _mode(symmetry)
         starts = [np.asarray(theta0 if theta0 is not None else (warm.theta if warm is not None else fam.theta0), float)]
-        rng = np.random.default_rng(seed)
+        rng = np.random.default_rng(0 if seed is None else seed)  # reproducible: the same draws on every run
         starts += [fam.random_theta(rng) for _ in range(multistart)]
         best: OptimizationResult | None = None
         failures = []

@@ -61,7 +61,11 @@ DEFAULT_RETRIES = 2
 #: single ``sbopt optimize`` stays IPOPT's 1000).
 SEARCH_OPTIONS = {"ipopt.max_iter": 400}
 
-_SOLVERS: dict[str, FamilySolver] = {}  # per process: one solver (compiled NLPs) per family
+#: Compiled solvers kept per process (the most recently used families): a sweep reuses them from
+#: scene to scene, and memory stays bounded however many families a ranking has.
+MAX_SOLVERS = 128
+
+_SOLVERS: dict[str, FamilySolver] = {}  # per process: one solver (compiled NLPs) per family, in LRU order
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,10 +94,14 @@ def default_workers() -> int:
 
 
 def _solver(family: Family) -> FamilySolver:
-    if family.name not in _SOLVERS:
+    solver = _SOLVERS.pop(family.name, None)
+    if solver is None:
         # the search drops unsuccessful NLP results unread: no evaluator run at their theta*
-        _SOLVERS[family.name] = FamilySolver(family, options=SEARCH_OPTIONS, check_failed=False)
-    return _SOLVERS[family.name]
+        solver = FamilySolver(family, options=SEARCH_OPTIONS, check_failed=False)
+    _SOLVERS[family.name] = solver  # most recent last
+    while len(_SOLVERS) > MAX_SOLVERS:
+        del _SOLVERS[next(iter(_SOLVERS))]
+    return solver
 
 
 def _usable(res: OptimizationResult) -> bool:
