@@ -1,0 +1,120 @@
+"""`sbopt rank` at the limits researchers use: time, memory and the accounting of every family.
+
+Each row runs `sbopt rank` as a subprocess (process start-up included), with the compiled-NLP
+cache in a fresh folder (cold) and then again on that folder (warm), and records the wall time,
+the CPU time, the peak RSS of the largest process, the outcome counts and the optimum: its stress
+ratio s and the gap to the paper's s_min = (mu + sqrt(1 + mu^2))^2, the lower bound of every
+layout with frictionless walls (the "error" beside the time). A 100-point catalogue at 4x4 / 3
+is timed through the Python API (two processes).
+
+Run: PYTHONPATH=src python benchmarks/rank_limits.py [--quick] [--out docs/benchmarks]
+Writes rank_limits.md and rank_limits.csv.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src"))
+
+from sbopt import theory  # noqa: E402
+
+ASPECT, MU = 0.6, 0.2176
+
+
+def run_rank(cells: int, refl: int, cache_dir: str, workers: int, timeout: float) -> dict:
+    cmd = [sys.executable, "-m", "sbopt.cli", "rank", "--aspect", str(ASPECT), "--mu", str(MU), "--max-cells",
+           str(cells), "--max-reflections", str(refl), "--workers", str(workers), "--no-progress"]
+    env = dict(os.environ, SBOPT_CACHE_DIR=cache_dir, PYTHONPATH=str(ROOT / "src"))
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    try:
+        out = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return {"wall_s": float("nan"), "note": f"not finished in {timeout:.0f} s"}
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    row = {"wall_s": wall, "cpu_s": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime),
+           "peak_rss_mb": after.ru_maxrss / 1024.0}
+    if out.returncode != 0:
+        row["note"] = f"exit {out.returncode}: {out.stderr.strip()[:200]}"
+        return row
+    d = json.loads(out.stdout)
+    s_min = float(theory.stress_ratio_min(MU))
+    best = d["classes"][0]["stress_ratio"] if d["classes"] else float("nan")
+    row.update(families=d["limits"]["families"], **{f"n_{k}": v for k, v in d["outcomes"].items()},
+               s_best=best, gap_to_s_min=best - s_min, best=", ".join(d["optimum"]["labels"][:3]))
+    return row
+
+
+def catalogue_row(n: int) -> dict:
+    from sbopt.catalogue import sweep
+    from sbopt.scene import Scene
+
+    t0 = time.perf_counter()
+    cat = sweep(Scene.from_aspect(1.0, mu=MU), list(np.linspace(0.3, 3.0, n)), max_cells=4, max_reflections=3,
+                workers=2, progress=False)
+    wall = time.perf_counter() - t0
+    gaps = [r.classes[0].stress_ratio - float(theory.stress_ratio_min(MU)) for r in cat.rankings if r.classes]
+    return {"wall_s": wall, "scenes": n, "max_gap_to_s_min": max(gaps), "min_gap_to_s_min": min(gaps)}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="2x2/1 and 4x4/3 only, a 10-point catalogue")
+    ap.add_argument("--out", default=str(ROOT / "docs" / "benchmarks"))
+    ap.add_argument("--timeout", type=float, default=1800.0)
+    ap.add_argument("--workers", type=int, default=2)
+    a = ap.parse_args(argv)
+    limits = [(2, 1), (4, 3)] if a.quick else [(4, 3), (8, 6), (12, 6)]
+    rows = []
+    for cells, refl in limits:
+        with tempfile.TemporaryDirectory(prefix="sbopt-bench-cache-") as cache_dir:
+            for state in ("cold", "warm"):
+                r = run_rank(cells, refl, cache_dir, a.workers, a.timeout)
+                r.update(case=f"rank {cells}x{cells} / {refl}", cache=state)
+                rows.append(r)
+                print(json.dumps(r), flush=True)
+    cat = catalogue_row(10 if a.quick else 100)
+    print(json.dumps(cat), flush=True)
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    keys = sorted({k for r in rows for k in r})
+    with open(out / "rank_limits.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+    load = os.getloadavg()[0]
+    md = ["# `sbopt rank` at real limits", "",
+          f"tan(beta) = {ASPECT}, mu = {MU}, frictionless walls, `--workers {a.workers}`, this machine "
+          f"({os.cpu_count()} cores, load average {load:.1f} at the end). Written by "
+          "`benchmarks/rank_limits.py`; process start-up included; peak RSS is that of the largest process.", "",
+          "| run | cache | wall s | CPU s | peak RSS MB | families | optimal | alias | not admissible | "
+          "not realizable | solver failed | best s | s - s_min |", "|" + "---|" * 13]
+    for r in rows:
+        md.append(f"| {r['case']} | {r['cache']} | {r.get('wall_s', float('nan')):.1f} | {r.get('cpu_s', float('nan')):.1f} | "
+                  f"{r.get('peak_rss_mb', float('nan')):.0f} | {r.get('families', '')} | {r.get('n_optimal', '')} | "
+                  f"{r.get('n_alias', '')} | {r.get('n_not_admissible', '')} | {r.get('n_not_realizable', '')} | "
+                  f"{r.get('n_solver_failed', '')} | {r.get('s_best', float('nan')):.6f} | "
+                  f"{r.get('gap_to_s_min', float('nan')):.2e} |" + (f" {r['note']}" if "note" in r else ""))
+    md += ["", f"Catalogue: {cat['scenes']} scenes at 4x4 / 3 (tan(beta) 0.3-3, two processes): "
+               f"{cat['wall_s']:.1f} s; gap of the best s to s_min between {cat['min_gap_to_s_min']:.2e} and "
+               f"{cat['max_gap_to_s_min']:.2e}.", ""]
+    (out / "rank_limits.md").write_text("\n".join(md))
+    print(f"wrote {out / 'rank_limits.md'}")
+
+
+if __name__ == "__main__":
+    main()
