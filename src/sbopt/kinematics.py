@@ -87,7 +87,8 @@ def solve_kinematics(system: LinearSystem, velocity_scale: float, tol: float = 1
     n = A.shape[1]
     if A.shape[0] == 0:
         return KinematicSolution(True, 0.0, n, np.zeros(n), np.eye(n))
-    U, sv, Vt = np.linalg.svd(A, full_matrices=True)
+    # the null space needs all of Vt, U only its first columns: the thin SVD when rows >= columns
+    U, sv, Vt = np.linalg.svd(A, full_matrices=A.shape[0] < n)
     cut = max(A.shape) * np.finfo(float).eps * (sv[0] if len(sv) else 1.0) * 1e3
     rank = int(np.sum(sv > cut))
     v0 = Vt[:rank].T @ ((U[:, :rank].T @ b) / sv[:rank])
