@@ -91,11 +91,13 @@ class FamilySolver:
     breaking_step : how far (in wall fractions, max norm) the check pushes the parameters.
     check_failed : run the evaluator at ``theta*`` also when the NLP failed (default). The ranking,
         which drops failed results unread, turns it off; successful results are always checked.
+    rounds : IPOPT passes (quasi-Newton, exact Hessian, ...) before a solve gives up (default 3).
     """
 
     def __init__(self, family: Family, options: dict | None = None, angle_margin: float = 1e-6,
-                 symmetry: str = "auto", breaking_step: float = 0.02, check_failed: bool = True):
+                 symmetry: str = "auto", breaking_step: float = 0.02, check_failed: bool = True, rounds: int = 3):
         self.family = family
+        self.rounds = int(rounds)
         self.options = options or {}
         self.angle_margin = angle_margin
         self.symmetry = _mode(symmetry)
@@ -172,7 +174,7 @@ class FamilySolver:
         nlp = self._nlp(warm.reference, warm.mechanism, warm.x, scene_parameters(scene), red)
         if len(warm.x) != nlp.n_vars:
             return None
-        res = self._finish(scene, nlp, nlp.solve(scene, warm.x), warm.reference, warm.mechanism,
+        res = self._finish(scene, nlp, nlp.solve(scene, warm.x, rounds=self.rounds), warm.reference, warm.mechanism,
                            ["resumed from the neighbouring scene's solution (same topology and mechanism)"], red)
         # the evaluator chooses the least-dissipating mechanism at theta*: agreeing with it means the
         # neighbour's mechanism is still the right one here
@@ -203,7 +205,7 @@ class FamilySolver:
         x_ref = np.concatenate([res.theta, res.x[n_sym:]])
         try:
             nlp = self._nlp(reference, mech, x_ref, scene_parameters(scene), None)
-            cand = self._finish(scene, nlp, nlp.solve(scene, x0), reference, mech, [], None)
+            cand = self._finish(scene, nlp, nlp.solve(scene, x0, rounds=self.rounds), reference, mech, [], None)
         except (ConfigurationError, RuntimeError) as exc:
             return replace(res, notes=res.notes + (f"symmetry-breaking check not possible ({exc})",),
                            symmetry_check="failed")
@@ -244,7 +246,7 @@ class FamilySolver:
         # reflections, 42 of the 62 failures (most at 3 x 1000 iterations) and 4 of the 27 successes
         # (all within 68 iterations). Such a start gets one pass of at most UNREALIZABLE_START_ITER.
         if ev.realizable:
-            raw = nlp.solve(scene, x0)
+            raw = nlp.solve(scene, x0, rounds=self.rounds)
         else:
             raw = nlp.solve(scene, x0, rounds=1, max_iter=UNREALIZABLE_START_ITER)
             if raw["status"] == "Maximum_Iterations_Exceeded":

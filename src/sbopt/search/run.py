@@ -55,11 +55,12 @@ VERDICTS = ("optimal", "alias", "not_admissible", "not_realizable", "solver_fail
 #: Further starts a family gets before it is reported as ``solver_failed``.
 DEFAULT_RETRIES = 2
 
-#: IPOPT's iteration cap per pass in the search. Measured: every successful family NLP of
-#: ``sbopt rank`` at 4x4/3 and at 8x8/6 (tan(beta) = 0.6, mu = 0.2176; 25 and 94 families) took
-#: at most 143 iterations in all; a family that is still going after 400 is failing (the cap of a
-#: single ``sbopt optimize`` stays IPOPT's 1000).
+#: IPOPT's iteration cap per pass, and the passes, in the search. Measured: every successful family
+#: NLP of ``sbopt rank`` at 4x4/3 and at 8x8/6 (tan(beta) = 0.6, mu = 0.2176; 25 and 94 families) took
+#: at most 143 iterations in all; a family still going after 400, or after a quasi-Newton and an
+#: exact-Hessian pass, is failing (a single ``sbopt optimize`` keeps 1000 iterations and 3 passes).
 SEARCH_OPTIONS = {"ipopt.max_iter": 400}
+SEARCH_ROUNDS = 2
 
 #: Compiled solvers kept per process (the most recently used families): a sweep reuses them from
 #: scene to scene, and memory stays bounded however many families a ranking has.
@@ -97,7 +98,7 @@ def _solver(family: Family) -> FamilySolver:
     solver = _SOLVERS.pop(family.name, None)
     if solver is None:
         # the search drops unsuccessful NLP results unread: no evaluator run at their theta*
-        solver = FamilySolver(family, options=SEARCH_OPTIONS, check_failed=False)
+        solver = FamilySolver(family, options=SEARCH_OPTIONS, check_failed=False, rounds=SEARCH_ROUNDS)
     _SOLVERS[family.name] = solver  # most recent last
     while len(_SOLVERS) > MAX_SOLVERS:
         del _SOLVERS[next(iter(_SOLVERS))]
