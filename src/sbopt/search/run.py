@@ -163,7 +163,11 @@ def _decide(family: Family, scene: Scene, retries: int, seed: int, screen: bool 
         return Outcome(family.name, "not_realizable", why, time_s=time.perf_counter() - t0)
     base = _multiple_of(family) if screen and not scene.walls.frictional else None
     if base is not None:
-        res = _evaluated_multiple(family, scene, base)
+        try:
+            res = _evaluated_multiple(family, scene, base)
+        except RuntimeError as exc:  # e.g. more slip-sign mechanisms than the evaluator examines
+            return Outcome(family.name, "solver_failed", f"the evaluation at its uniform cells: {exc}",
+                           "evaluation failed", 1, time.perf_counter() - t0)
         if res is not None:
             return Outcome(family.name, "solved", status=res.status, attempts=1,
                            time_s=time.perf_counter() - t0, result=res)
