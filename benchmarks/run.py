@@ -273,7 +273,7 @@ def rank_rows(limits, runs, profile_small: bool, timeout: float):
                          runs=reps, median_s=statistics.median(ts), min_s=min(ts),
                          e_err=abs(best["dissipation"] - ref), s_err=abs(best["stress_ratio"] - 1 - ref),
                          success=True,
-                         note=f"best: {best['label']}; {out['failed']} families failed or not realizable; "
+                         note=f"best: {best['label']}; outcomes {out['outcomes']}; "
                               f"e error vs the best lattice's closed form min e_d(atan(q/r tan beta))"))
         print(f"rank {cells}/{refl}: {statistics.median(ts):.1f} s", flush=True)
     profile = None

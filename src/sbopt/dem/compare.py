@@ -187,7 +187,7 @@ def predict(aspect: float | None, mu: float, mu_w: float, max_cells: int = 2, ma
     return {"scene": {"aspect": aspect, "mu": mu, "wall_friction": mu_w},
             "stress_ratio": classes[0]["stress_ratio"] if classes else None,
             "alpha_mc_deg": math.degrees(theory.alpha_mc(mu)), "classes": classes,
-            "optimum": r.optimum, "limits": r.limits, "failed": r.failed, "assumptions": assumptions or [],
+            "optimum": r.optimum, "limits": r.limits, "outcomes": r.outcome_counts(), "assumptions": assumptions or [],
             "_best": best}
 
 
