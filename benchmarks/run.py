@@ -288,7 +288,9 @@ def profile_rank(cells, refl):
 
     from sbopt import ranking
 
-    ranking._SOLVERS.clear()
+    from sbopt.search import run as search_run
+
+    search_run._SOLVERS.clear()
     scene = Scene.from_aspect(0.6, mu=0.2176)
     pr = cProfile.Profile()
     t0 = time.perf_counter()
