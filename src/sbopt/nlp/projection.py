@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pickle
+
 import casadi as ca
 import numpy as np
 
@@ -10,7 +12,8 @@ from sbopt.families.base import Family
 from sbopt.families.symmetry import Reduction
 from sbopt.geometry import geometry
 from sbopt.kinematics import kinematic_system
-from sbopt.nlp.problem import (IPOPT_OPTIONS, LBFGS, independent_rows, reduced_bounds, reduced_parameters,
+from sbopt.nlp import cache
+from sbopt.nlp.problem import (_CACHEABLE, IPOPT_OPTIONS, LBFGS, independent_rows, reduced_bounds, reduced_parameters,
                                scene_parameters)
 from sbopt.scene import Scene
 
@@ -22,13 +25,51 @@ __all__ = ["Projection", "PROJECTION_OPTIONS"]
 PROJECTION_OPTIONS = {**IPOPT_OPTIONS, "ipopt.max_iter": 300}
 
 
+def _cache_key(family, reference, reduction):
+    if family.kind not in _CACHEABLE:
+        return None
+    red = None if reduction is None else (reduction.transforms, reduction.free, reduction.matrix, reduction.offset)
+    return cache.key_of("Projection/1", family.name, family.param_names, family.lower, family.upper, family.theta0,
+                        reference.canonical_key(symmetric=False), tuple(reference.topology.contacts),
+                        tuple(reference.topology.segments), red, sorted(PROJECTION_OPTIONS.items()))
+
+
 class Projection:
     """min |theta - theta0|^2 subject to the kinematics of the reference topology."""
 
     def __init__(self, family: Family, reference: Configuration, scene: Scene, reduction: Reduction | None = None):
-        topo = reference.topology
         self.reduction = reduction
         self.n = family.n_params if reduction is None else reduction.n_free
+        key = _cache_key(family, reference, reduction)
+        data = cache.load(key) if key is not None else None
+        if data is not None and self._load(data):
+            return
+        self._build(family, reference, scene, reduction)
+        if key is not None:
+            cache.store(key, pickle.dumps({"prob": self._fg.serialize(), "g_all": self._g_all.serialize(),
+                                           "arrays": {k: getattr(self, k) for k in self._ARRAYS}, "nv": self.nv}))
+
+    _ARRAYS = ("lbx", "ubx", "lbg", "ubg", "_lb_all", "_ub_all")
+
+    def _load(self, data: bytes) -> bool:
+        try:
+            d = pickle.loads(data)
+            fg = ca.Function.deserialize(d["prob"])
+            self._g_all = ca.Function.deserialize(d["g_all"])
+            for k in self._ARRAYS:
+                setattr(self, k, np.asarray(d["arrays"][k], float))
+            self.nv = int(d["nv"])
+        except Exception:  # noqa: BLE001 - a damaged or foreign entry: build instead
+            return False
+        x, p = ca.SX.sym("x", self.n + self.nv), ca.SX.sym("p", 5 + self.n)
+        f, g = fg(x, p)
+        self._fg = fg
+        self._prob = {"x": x, "p": p, "f": f, "g": g}
+        self.solvers = [ca.nlpsol("proj", "ipopt", self._prob, PROJECTION_OPTIONS)]
+        return True
+
+    def _build(self, family, reference, scene, reduction):
+        topo = reference.topology
         p = ca.SX.sym("p", 5)
         t0 = ca.SX.sym("t0", self.n)
         th = ca.SX.sym("theta", self.n)
@@ -61,6 +102,7 @@ class Projection:
         p_ref = np.concatenate([scene_parameters(scene), th_ref])
         keep = independent_rows(G, ca.vertcat(th, v), ca.vertcat(p, t0), lbg, ubg, x_ref, p_ref)
         prob = {"x": ca.vertcat(th, v), "p": ca.vertcat(p, t0), "f": obj, "g": G[keep.tolist()]}
+        self._fg = ca.Function("proj_fg", [prob["x"], prob["p"]], [prob["f"], prob["g"]])
         # the quasi-Newton fallback is compiled only when the exact-Hessian pass fails
         self._prob = prob
         self.solvers = [ca.nlpsol("proj", "ipopt", prob, PROJECTION_OPTIONS)]
