@@ -91,7 +91,12 @@ def test_rank_skips_only_the_checks_of_failed_nlps(monkeypatch):
     r2 = ranking.rank(sc, families=fams, progress=False)
     assert strip(r1.to_dict()) == strip(r2.to_dict())
     n_failed = 0
-    for fam in fams:
+    # lattice 1x3: screened out of the ranking (no cells steep enough), its NLP fails: the search's
+    # solver for it skips the evaluator there
+    lean["lattice 1x3"] = run._solver(lattice(1, 3))
+    for fam in fams + [lattice(1, 3)]:
+        if fam.name not in lean:  # lattice 2x2: a multiple of 1x1, evaluated at its uniform cells
+            continue
         for th in [None] + [np.full(fam.n_params, 0.05)] * bool(fam.n_params):
             try:
                 res = lean[fam.name].solve(sc, theta0=th)

@@ -279,17 +279,17 @@ def _strip_times(d):
     return d
 
 
-def test_repeated_runs_with_the_same_seed_are_identical():
-    from sbopt import ranking
+def test_repeated_runs_with_the_same_seed_are_identical(monkeypatch):
+    from sbopt.search import run
 
     sc = Scene.from_aspect(0.8, mu=0.25, wall_friction=0.1)
     fam = lattice_family(3, 2)
     a = FamilySolver(fam).solve(sc, multistart=3, seed=5)
     b = FamilySolver(fam).solve(sc, multistart=3, seed=5)
     assert np.array_equal(a.x, b.x) and a.dissipation == b.dissipation
-    ranking._SOLVERS.clear()
+    monkeypatch.setattr(run, "_SOLVERS", {})
     r1 = rank(sc, max_cells=2, max_reflections=1, progress=False).to_dict()
-    ranking._SOLVERS.clear()
+    monkeypatch.setattr(run, "_SOLVERS", {})  # the second run loads every compiled NLP from the disk cache
     r2 = rank(sc, max_cells=2, max_reflections=1, progress=False).to_dict()
     assert _strip_times(r1) == _strip_times(r2)
     l1 = layout_search(sc, (9, 9))

@@ -108,9 +108,10 @@ class FamilySolver:
         self._nlps: dict[tuple, FamilyNLP] = {}
         self._proj: dict[tuple, Projection] = {}
 
-    def _nlp(self, reference: Configuration, mech: Mechanism, x_ref, p_ref, red: Reduction | None) -> FamilyNLP:
+    def _nlp(self, reference: Configuration, mech: Mechanism, x_ref, p_ref, red: Reduction | None,
+             fresh: bool = False) -> FamilyNLP:
         key = (reference.canonical_key(symmetric=False), len(reference.segments), mech, red)
-        if key not in self._nlps:
+        if fresh or key not in self._nlps:
             self._nlps[key] = FamilyNLP(self.family, reference, mech, x_ref, p_ref, self.angle_margin, self.options,
                                         reduction=red)
         return self._nlps[key]
@@ -239,19 +240,29 @@ class FamilySolver:
         if not ev.admissible:
             raise RuntimeError(f"{fam.name}: not kinematically admissible")
         mech, x0, notes = self._start(scene, reference, ev, th1, red)
+        x_start = x0
         nlp = self._nlp(reference, mech, x0, scene_parameters(scene), red)
         if warm is not None and warm.x is not None and len(warm.x) == nlp.n_vars and warm.reduction == red:
             x0 = warm.x
         # a start that is not realizable (zero forces) rarely converges: measured at 4x4 lattices / 3
         # reflections, 42 of the 62 failures (most at 3 x 1000 iterations) and 4 of the 27 successes
         # (all within 68 iterations). Such a start gets one pass of at most UNREALIZABLE_START_ITER.
-        if ev.realizable:
-            raw = nlp.solve(scene, x0, rounds=self.rounds)
-        else:
-            raw = nlp.solve(scene, x0, rounds=1, max_iter=UNREALIZABLE_START_ITER)
-            if raw["status"] == "Maximum_Iterations_Exceeded":
-                notes.append(f"the start is not realizable and the NLP did not converge in "
-                             f"{UNREALIZABLE_START_ITER} iterations (the cap for such starts)")
+        p_ref = scene_parameters(scene)
+
+        def run(nlp):
+            if ev.realizable:
+                return nlp.solve(scene, x0, rounds=self.rounds)
+            return nlp.solve(scene, x0, rounds=1, max_iter=UNREALIZABLE_START_ITER)
+
+        raw = run(nlp)
+        if raw["success"] and raw["violation"] > 1e-8 and not nlp.built_at(x_start, p_ref):
+            # reused from another start: its independent equalities were chosen there, and a row dropped
+            # as dependent there is violated here. Choose them at this start and solve again.
+            nlp = self._nlp(reference, mech, x_start, p_ref, red, fresh=True)
+            raw = run(nlp)
+        if not ev.realizable and raw["status"] == "Maximum_Iterations_Exceeded":
+            notes.append(f"the start is not realizable and the NLP did not converge in "
+                         f"{UNREALIZABLE_START_ITER} iterations (the cap for such starts)")
         return self._finish(scene, nlp, raw, reference, mech, notes, red)
 
     def _start(self, scene: Scene, reference: Configuration, ev: Evaluation, theta: np.ndarray,

@@ -107,14 +107,17 @@ def scene_parameters(scene: Scene) -> np.ndarray:
 _CACHEABLE = ("path", "lattice", "mirrored", "x", "diagonal")
 
 
-def _cache_key(family, reference, mechanism, reduction, angle_margin, options, objective):
+def _cache_key(family, reference, mechanism, reduction, angle_margin, options, objective, x_ref, p_ref):
+    """The problem's identity; the reference point is part of it, since the independent equalities are
+    chosen there (the same run finds its entries again; another start or scene builds its own)."""
     if family.kind not in _CACHEABLE:
         return None
+    point = tuple(float(f"{v:.12g}") for v in np.concatenate([np.ravel(x_ref), np.ravel(p_ref)]))
     red = None if reduction is None else (reduction.transforms, reduction.free, reduction.matrix, reduction.offset)
     return cache.key_of("FamilyNLP/1", family.name, family.param_names, family.lower, family.upper,
                         reference.canonical_key(symmetric=False), len(reference.segments), tuple(reference.topology.contacts),
                         tuple(reference.topology.segments), mechanism, red, angle_margin,
-                        sorted((options or {}).items()), objective)
+                        sorted((options or {}).items()), objective, point)
 
 
 class FamilyNLP:
@@ -131,7 +134,8 @@ class FamilyNLP:
                  objective: str = "stress", reduction: Reduction | None = None):
         self.family, self.reference, self.mechanism = family, reference, mechanism
         self.reduction = reduction
-        key = _cache_key(family, reference, mechanism, reduction, angle_margin, options, objective)
+        self.x_ref, self.p_ref = np.array(x_ref, float), np.array(p_ref, float)
+        key = _cache_key(family, reference, mechanism, reduction, angle_margin, options, objective, x_ref, p_ref)
         data = cache.load(key) if key is not None else None
         if data is not None and self._load(data, options):
             self.cached = True
@@ -232,8 +236,8 @@ class FamilyNLP:
         lbx[n0 : n0 + K + Cc] = 0.0
         self.lbx, self.ubx = lbx, ubx
         obj = (sigma_yy / sxx - 1.0) if objective == "stress" else e
-        self.solvers = CompiledSolvers({"x": x, "p": p, "f": obj, "g": G}, family.kind, options)
         self._fg = ca.Function("fg", [x, p], [obj, G])
+        self._solvers_from(self._fg, options)
         self._aux = ca.Function("aux", [x, p], [e, sigma_yy, dv, w, ca.vertcat(*[ca.atan2(ca.fabs(t[1]), ca.fabs(t[0])) for t in geo.tangents])])
 
     _ARRAYS = ("lbg", "ubg", "lbx", "ubx", "_lbg_all", "_ubg_all")
@@ -264,11 +268,22 @@ class FamilyNLP:
             return False
         # the force layout without its symbolic cone coefficients (the NLP holds them)
         self.layout = ForceLayout(n_seg, tuple(comp), tuple(static), ())
+        self._fg = fg
+        self._solvers_from(fg, options)
+        return True
+
+    def _solvers_from(self, fg, options) -> None:
+        """IPOPT's problem from the function ``fg(x, p) = (f, g)``, called on fresh symbols: a problem built
+        here and one loaded from the cache are then the same expression graph (the same answers, to
+        the last bit)."""
         x, p = ca.SX.sym("x", self.n_vars), ca.SX.sym("p", 5)
         f, g = fg(x, p)
-        self._fg = fg
         self.solvers = CompiledSolvers({"x": x, "p": p, "f": f, "g": g}, self.family.kind, options)
-        return True
+
+    def built_at(self, x_ref, p_ref) -> bool:
+        """Were the independent equalities chosen at this reference point?"""
+        return (self.x_ref.shape == np.shape(x_ref) and np.array_equal(self.x_ref, x_ref)
+                and np.array_equal(self.p_ref, p_ref))
 
     def theta_of(self, x: np.ndarray) -> np.ndarray:
         """The family's full parameter vector at the NLP point ``x`` (expanded from the free

@@ -25,13 +25,15 @@ __all__ = ["Projection", "PROJECTION_OPTIONS"]
 PROJECTION_OPTIONS = {**IPOPT_OPTIONS, "ipopt.max_iter": 300}
 
 
-def _cache_key(family, reference, reduction):
+def _cache_key(family, reference, reduction, scene):
+    """The independent rows are chosen at the family's start in this box: both are in the key."""
     if family.kind not in _CACHEABLE:
         return None
     red = None if reduction is None else (reduction.transforms, reduction.free, reduction.matrix, reduction.offset)
     return cache.key_of("Projection/1", family.name, family.param_names, family.lower, family.upper, family.theta0,
                         reference.canonical_key(symmetric=False), tuple(reference.topology.contacts),
-                        tuple(reference.topology.segments), red, sorted(PROJECTION_OPTIONS.items()))
+                        tuple(reference.topology.segments), red, sorted(PROJECTION_OPTIONS.items()),
+                        tuple(float(f"{v:.12g}") for v in scene_parameters(scene)))
 
 
 class Projection:
@@ -40,7 +42,7 @@ class Projection:
     def __init__(self, family: Family, reference: Configuration, scene: Scene, reduction: Reduction | None = None):
         self.reduction = reduction
         self.n = family.n_params if reduction is None else reduction.n_free
-        key = _cache_key(family, reference, reduction)
+        key = _cache_key(family, reference, reduction, scene)
         data = cache.load(key) if key is not None else None
         if data is not None and self._load(data):
             return
@@ -61,12 +63,16 @@ class Projection:
             self.nv = int(d["nv"])
         except Exception:  # noqa: BLE001 - a damaged or foreign entry: build instead
             return False
+        self._fg = fg
+        self._solvers_from(fg)
+        return True
+
+    def _solvers_from(self, fg) -> None:
+        """As :meth:`sbopt.nlp.problem.FamilyNLP._solvers_from`: built and loaded problems are one graph."""
         x, p = ca.SX.sym("x", self.n + self.nv), ca.SX.sym("p", 5 + self.n)
         f, g = fg(x, p)
-        self._fg = fg
         self._prob = {"x": x, "p": p, "f": f, "g": g}
         self.solvers = [ca.nlpsol("proj", "ipopt", self._prob, PROJECTION_OPTIONS)]
-        return True
 
     def _build(self, family, reference, scene, reduction):
         topo = reference.topology
@@ -101,11 +107,9 @@ class Projection:
         x_ref = np.concatenate([th_ref, v_ref])
         p_ref = np.concatenate([scene_parameters(scene), th_ref])
         keep = independent_rows(G, ca.vertcat(th, v), ca.vertcat(p, t0), lbg, ubg, x_ref, p_ref)
-        prob = {"x": ca.vertcat(th, v), "p": ca.vertcat(p, t0), "f": obj, "g": G[keep.tolist()]}
-        self._fg = ca.Function("proj_fg", [prob["x"], prob["p"]], [prob["f"], prob["g"]])
+        self._fg = ca.Function("proj_fg", [ca.vertcat(th, v), ca.vertcat(p, t0)], [obj, G[keep.tolist()]])
         # the quasi-Newton fallback is compiled only when the exact-Hessian pass fails
-        self._prob = prob
-        self.solvers = [ca.nlpsol("proj", "ipopt", prob, PROJECTION_OPTIONS)]
+        self._solvers_from(self._fg)
         self._g_all = ca.Function("g_all", [ca.vertcat(th, v), ca.vertcat(p, t0)], [G])
         self._lb_all, self._ub_all = lbg, ubg
         self.lbx = np.concatenate([th_lower, np.full(self.nv, -np.inf)])
