@@ -71,6 +71,35 @@ def catalogue_row(n: int) -> dict:
     return {"wall_s": wall, "scenes": n, "max_gap_to_s_min": max(gaps), "min_gap_to_s_min": min(gaps)}
 
 
+def write(rows: list, cat: dict | None, out: Path, workers: int, note: str = "") -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    keys = sorted({k for r in rows for k in r})
+    with open(out / "rank_limits.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+    load = os.getloadavg()[0]
+    md = ["# `sbopt rank` at real limits", "",
+          f"tan(beta) = {ASPECT}, mu = {MU}, frictionless walls, `--workers {workers}`, this machine "
+          f"({os.cpu_count()} cores, load average {load:.1f} at the end). Written by "
+          "`benchmarks/rank_limits.py`; process start-up included; peak RSS is that of the largest process.", "",
+          "| run | cache | wall s | CPU s | peak RSS MB | families | optimal | alias | not admissible | "
+          "not realizable | solver failed | best s | s - s_min |", "|" + "---|" * 13]
+    for r in rows:
+        md.append(f"| {r['case']} | {r['cache']} | {r.get('wall_s', float('nan')):.1f} | {r.get('cpu_s', float('nan')):.1f} | "
+                  f"{r.get('peak_rss_mb', float('nan')):.0f} | {r.get('families', '')} | {r.get('n_optimal', '')} | "
+                  f"{r.get('n_alias', '')} | {r.get('n_not_admissible', '')} | {r.get('n_not_realizable', '')} | "
+                  f"{r.get('n_solver_failed', '')} | {r.get('s_best', float('nan')):.6f} | "
+                  f"{r.get('gap_to_s_min', float('nan')):.2e} |" + (f" {r['note']}" if "note" in r else ""))
+    if cat:
+        md += ["", f"Catalogue: {cat['scenes']} scenes at 4x4 / 3 (tan(beta) 0.3-3, two processes): "
+                   f"{cat['wall_s']:.1f} s; gap of the best s to s_min between {cat['min_gap_to_s_min']:.2e} and "
+                   f"{cat['max_gap_to_s_min']:.2e}.", ""]
+    if note:
+        md += ["", note, ""]
+    (out / "rank_limits.md").write_text("\n".join(md))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="2x2/1 and 4x4/3 only, a 10-point catalogue")
@@ -89,31 +118,8 @@ def main(argv=None):
                 print(json.dumps(r), flush=True)
     cat = catalogue_row(10 if a.quick else 100)
     print(json.dumps(cat), flush=True)
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
-    keys = sorted({k for r in rows for k in r})
-    with open(out / "rank_limits.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        w.writerows(rows)
-    load = os.getloadavg()[0]
-    md = ["# `sbopt rank` at real limits", "",
-          f"tan(beta) = {ASPECT}, mu = {MU}, frictionless walls, `--workers {a.workers}`, this machine "
-          f"({os.cpu_count()} cores, load average {load:.1f} at the end). Written by "
-          "`benchmarks/rank_limits.py`; process start-up included; peak RSS is that of the largest process.", "",
-          "| run | cache | wall s | CPU s | peak RSS MB | families | optimal | alias | not admissible | "
-          "not realizable | solver failed | best s | s - s_min |", "|" + "---|" * 13]
-    for r in rows:
-        md.append(f"| {r['case']} | {r['cache']} | {r.get('wall_s', float('nan')):.1f} | {r.get('cpu_s', float('nan')):.1f} | "
-                  f"{r.get('peak_rss_mb', float('nan')):.0f} | {r.get('families', '')} | {r.get('n_optimal', '')} | "
-                  f"{r.get('n_alias', '')} | {r.get('n_not_admissible', '')} | {r.get('n_not_realizable', '')} | "
-                  f"{r.get('n_solver_failed', '')} | {r.get('s_best', float('nan')):.6f} | "
-                  f"{r.get('gap_to_s_min', float('nan')):.2e} |" + (f" {r['note']}" if "note" in r else ""))
-    md += ["", f"Catalogue: {cat['scenes']} scenes at 4x4 / 3 (tan(beta) 0.3-3, two processes): "
-               f"{cat['wall_s']:.1f} s; gap of the best s to s_min between {cat['min_gap_to_s_min']:.2e} and "
-               f"{cat['max_gap_to_s_min']:.2e}.", ""]
-    (out / "rank_limits.md").write_text("\n".join(md))
-    print(f"wrote {out / 'rank_limits.md'}")
+    write(rows, cat, Path(a.out), a.workers)
+    print(f"wrote {Path(a.out) / 'rank_limits.md'}")
 
 
 if __name__ == "__main__":
