@@ -38,7 +38,8 @@ import numpy as np
 from shapely.geometry import Polygon
 
 from sbopt.arrangement import DEFAULT_TOL, ConfigurationError, build_arrangement
-from sbopt.scene import WALLS, Box
+from sbopt.box import GROUP, SLOPE_SIGN, WALL_MAP, WALLS
+from sbopt.scene import Box
 
 __all__ = [
     "ConfigurationError",
@@ -229,11 +230,7 @@ class Configuration:
         slope. With ``symmetric=True`` the key is the least over the box's symmetry
         group (the two mirror axes and the half turn), so mirror images share a key.
         """
-        maps = [({}, 1)]
-        if symmetric:
-            maps += [({"left": "right", "right": "left"}, -1),
-                     ({"top": "bottom", "bottom": "top"}, -1),
-                     ({"left": "right", "right": "left", "top": "bottom", "bottom": "top"}, 1)]
+        maps = [(WALL_MAP[g], SLOPE_SIGN[g]) for g in (GROUP if symmetric else GROUP[:1])]
         keys = []
         for wmap, slope in maps:
             g = nx.Graph()

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sbopt.box import WALL_AXIS, WALL_TANGENT_AXIS, wall_velocity as _wall_velocity
 from sbopt.configuration import Topology
 from sbopt.linear import LinearSystem
 
@@ -27,13 +28,6 @@ __all__ = [
     "solve_kinematics",
 ]
 
-#: Axis of each wall's normal, and of its tangent.
-WALL_AXIS = {"bottom": 1, "top": 1, "left": 0, "right": 0}
-WALL_TANGENT_AXIS = {"bottom": 0, "top": 0, "left": 1, "right": 1}
-
-
-def _wall_velocity(wall: str, u_x, u_y):
-    return {"bottom": u_y, "top": -u_y, "left": -u_x, "right": u_x}[wall]
 
 
 def kinematic_system(topo: Topology, normals, u_x, u_y) -> LinearSystem:

@@ -26,6 +26,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+from sbopt.box import COMPRESSING_WALLS, CONFINING_WALLS, WALLS  # re-exported
+from sbopt.box import wall_normal_velocity as _wall_normal_velocity
 from sbopt.errors import InputError
 
 if sys.version_info >= (3, 11):
@@ -46,9 +48,6 @@ __all__ = [
 ]
 
 #: The four walls, in a fixed order used everywhere.
-WALLS = ("bottom", "right", "top", "left")
-COMPRESSING_WALLS = ("bottom", "top")
-CONFINING_WALLS = ("left", "right")
 
 
 class SceneError(InputError):
@@ -272,12 +271,7 @@ class Scene:
 
     def wall_normal_velocity(self, wall: str) -> tuple[int, float]:
         """``(axis, velocity)``: the wall's velocity component along its normal axis."""
-        return {
-            "bottom": (1, self.u_y),
-            "top": (1, -self.u_y),
-            "left": (0, -self.u_x),
-            "right": (0, self.u_x),
-        }[wall]
+        return _wall_normal_velocity(wall, self.u_x, self.u_y)
 
     @property
     def power_scale(self) -> float:

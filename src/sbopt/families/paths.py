@@ -15,26 +15,14 @@ from __future__ import annotations
 import itertools
 from typing import Iterator
 
+from sbopt.box import CORNER_MAP, CORNER_UNIT as _CORNER_XY, CORNERS, GROUP, WALL_MAP, WALL_SHORT as _SHORT
 from sbopt.families.base import CORNER_MARGIN, Family, wall_point
 from sbopt.families.symmetry import path_symmetries
 
 __all__ = ["path_family", "reflecting_paths", "CORNERS"]
 
-CORNERS = {"BL": ("bottom", "left"), "BR": ("bottom", "right"), "TR": ("top", "right"), "TL": ("top", "left")}
-_CORNER_XY = {"BL": (0, 0), "BR": (1, 0), "TR": (1, 1), "TL": (0, 1)}
-_SHORT = {"bottom": "B", "right": "R", "top": "T", "left": "L"}
-_WALL_MAPS = [
-    {},
-    {"left": "right", "right": "left"},
-    {"top": "bottom", "bottom": "top"},
-    {"left": "right", "right": "left", "top": "bottom", "bottom": "top"},
-]
-_CORNER_MAPS = [
-    {},
-    {"BL": "BR", "BR": "BL", "TL": "TR", "TR": "TL"},
-    {"BL": "TL", "TL": "BL", "BR": "TR", "TR": "BR"},
-    {"BL": "TR", "TR": "BL", "BR": "TL", "TL": "BR"},
-]
+_WALL_MAPS = [WALL_MAP[g] for g in GROUP]
+_CORNER_MAPS = [CORNER_MAP[g] for g in GROUP]
 
 
 def _positions(walls, closed=True):

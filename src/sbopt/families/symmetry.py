@@ -33,22 +33,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from sbopt.box import CORNER_MAP as _CORNER, FLIP as _FLIP, TRANSFORMS, WALL_MAP as _WALL
+from sbopt.box import transform_point as _point
+
 __all__ = ["TRANSFORMS", "Symmetry", "Reduction", "transform_bands", "path_symmetries", "lattice_symmetries",
            "wall_vertex_symmetries", "verify", "group", "reduction"]
-
-TRANSFORMS = ("mirror_x", "mirror_y", "half_turn")
-_WALL = {
-    "mirror_x": {"left": "right", "right": "left"},
-    "mirror_y": {"top": "bottom", "bottom": "top"},
-    "half_turn": {"left": "right", "right": "left", "top": "bottom", "bottom": "top"},
-}
-#: walls whose coordinate (x on bottom/top, y on left/right) is reversed by the transform
-_FLIP = {"mirror_x": {"bottom", "top"}, "mirror_y": {"left", "right"}, "half_turn": {"bottom", "top", "left", "right"}}
-_CORNER = {
-    "mirror_x": {"BL": "BR", "BR": "BL", "TL": "TR", "TR": "TL"},
-    "mirror_y": {"BL": "TL", "TL": "BL", "BR": "TR", "TR": "BR"},
-    "half_turn": {"BL": "TR", "TR": "BL", "BR": "TL", "TL": "BR"},
-}
 
 
 @dataclass(frozen=True)
@@ -93,16 +82,6 @@ class Reduction:
 
     def restrict(self, theta) -> np.ndarray:
         return np.asarray(theta, float)[list(self.free)]
-
-
-def _point(transform: str, x, y, Lx, Ly):
-    if transform == "mirror_x":
-        return (Lx - x, y)
-    if transform == "mirror_y":
-        return (x, Ly - y)
-    if transform == "half_turn":
-        return (Lx - x, Ly - y)
-    raise ValueError(f"unknown transform {transform!r}; known: {list(TRANSFORMS)}")
 
 
 def transform_bands(transform: str, bands, Lx: float, Ly: float) -> list:

@@ -30,6 +30,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.sparse as sp
 
+from sbopt.box import corner_jump
 from sbopt.layout.grid import Grid, LayoutInputError, Segments
 
 __all__ = ["SOLVERS", "LayoutInfeasibleError", "LPSolution", "node_matrix", "corner_jumps", "solve_lp", "price"]
@@ -78,8 +79,8 @@ def corner_jumps(grid: Grid) -> np.ndarray:
     """
     ux, uy = grid.width / 2.0, grid.height / 2.0
     b = np.zeros(2 * grid.n_nodes)
-    for k, jump in zip(grid.corners(), ((ux, uy), (ux, -uy), (-ux, -uy), (-ux, uy))):
-        b[2 * k : 2 * k + 2] += jump
+    for k, corner in zip(grid.corners(), ("BL", "BR", "TR", "TL")):
+        b[2 * k : 2 * k + 2] += corner_jump(corner, ux, uy)
     return b
 
 
