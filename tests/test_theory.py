@@ -91,3 +91,19 @@ def test_vectorised_no_nan():
     a = np.linspace(0.5, 1.5, 11)
     e = theory.diagonal_dissipation(a, 0.2)
     assert np.all(np.isfinite(e)) and np.all(e > 0)
+
+
+@pytest.mark.parametrize("s", [1.0 + 1e-12, 1.54, 1e3, 1e15, 1e17, 1e300])
+def test_mu_from_stress_ratio_without_cancellation(s):
+    # independent derivation: s = (mu + sqrt(1 + mu^2))^2 is solved by mu = sinh(ln(s) / 2)
+    # (sqrt(s) = e^u with mu = sinh u), which has no cancellation at large s
+    import math
+
+    expected = math.sinh(math.log(s) / 2.0)
+    assert theory.mu_from_stress_ratio(s) == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.2, 3.0, 1e8, 1e15])
+def test_stress_ratio_round_trip_at_large_mu(mu):
+    # the round trip mu -> s -> mu is exact to rounding (the old formula was off by 8e-4 at s = 1e15)
+    assert theory.mu_from_stress_ratio(theory.stress_ratio_min(mu)) == pytest.approx(mu, rel=1e-12, abs=1e-15)

@@ -111,15 +111,24 @@ def stress_ratio(alpha, mu):
 def stress_ratio_min(mu):
     """The optimum's stress ratio ``s = (mu + sqrt(1 + mu^2))^2 = s(alpha_MC)``."""
     m = _mu(mu)
-    return _out((m + np.sqrt(1.0 + m * m)) ** 2)
+    with np.errstate(over="ignore"):  # s overflows to inf above mu ~ 1e154; callers check finiteness
+        return _out((m + np.hypot(1.0, m)) ** 2)
 
 
 def mu_from_stress_ratio(s):
-    """Inverse of :func:`stress_ratio_min`: ``mu = tan(asin((s - 1) / (s + 1)))``, for ``s >= 1``."""
+    """Inverse of :func:`stress_ratio_min`, for ``s >= 1``.
+
+    ``mu = tan(asin((s - 1) / (s + 1)))`` written without its cancellation: with
+    ``sqrt(s) = mu + sqrt(1 + mu^2)`` and ``1 / sqrt(s) = sqrt(1 + mu^2) - mu``,
+    ``mu = (sqrt(s) - 1 / sqrt(s)) / 2 = (s - 1) / (2 sqrt(s))``, exact to rounding for every s.
+
+    >>> mu_from_stress_ratio(1e17) == (1e17 - 1) / (2 * 1e17 ** 0.5)
+    True
+    """
     s_ = np.asarray(s, dtype=float)
     if not np.all(np.isfinite(s_)) or np.any(s_ < 1):
         raise TheoryDomainError(f"stress ratio must be a finite number >= 1, got {s!r}")
-    return _out(np.tan(np.arcsin((s_ - 1.0) / (s_ + 1.0))))
+    return _out((s_ - 1.0) / (2.0 * np.sqrt(s_)))
 
 
 def lattice_angle(q: int, r: int, aspect):
