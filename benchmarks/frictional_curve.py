@@ -12,7 +12,7 @@ import csv
 import math
 from pathlib import Path
 
-from sbopt.fitting import read_measurements
+from sbopt.friction.fitting import read_measurements
 from sbopt.friction.plots import frictional_curve_figure, frictional_curves
 from sbopt.scene import Scene
 

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sbopt.detection.command import write_figures
+from sbopt.cli.detect import write_figures
 from sbopt.detection.detect import detect
 from sbopt.detection.particles import coarse_grain_each, read_lammps_dump
 from sbopt.theory import alpha_mc, mu_from_stress_ratio

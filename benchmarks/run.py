@@ -240,7 +240,7 @@ def rank_rows(limits, runs, profile_small: bool, timeout: float):
     aspect, mu = 0.6, 0.2176
     env = dict(os.environ, PYTHONPATH=str(SRC))
     for cells, refl, reps in limits:
-        cmd = [sys.executable, "-m", "sbopt.cli", "rank", "--aspect", str(aspect), "--mu", str(mu),
+        cmd = [sys.executable, "-m", "sbopt", "rank", "--aspect", str(aspect), "--mu", str(mu),
                "--max-cells", str(cells), "--max-reflections", str(refl), "--top", "3"]
         from sbopt.ranking import generate_families
 

@@ -300,7 +300,7 @@ selected (no wall slip), with `s = s(beta)`.
 from sbopt import theory
 from sbopt.scene import Scene
 from sbopt.layout import layout_search
-from sbopt.layout.command import plot_layout
+from sbopt.cli.layout import plot_layout
 
 mu = 0.3
 s_min = theory.stress_ratio_min(mu)

@@ -17,7 +17,7 @@ ROOT = Path(__file__).parents[1]
 
 def sbopt(*args, cwd=ROOT):
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
-    return subprocess.run([sys.executable, "-m", "sbopt.cli", *args], capture_output=True, text=True, cwd=cwd, env=env)
+    return subprocess.run([sys.executable, "-m", "sbopt", *args], capture_output=True, text=True, cwd=cwd, env=env)
 
 
 def test_theory_mu(capsys):
@@ -92,13 +92,14 @@ def test_theory_bad_input(args):
 
 def test_numerical_failure_is_one_line_exit_1(monkeypatch, capsys):
     # a RuntimeError from the numerics (valid input) is reported in one line with exit code 1
-    import sbopt.cli as cli
+    import sbopt.cli
+    import sbopt.cli.theory
 
     def boom(args):
         raise RuntimeError("more than 4096 slip-sign patterns")
 
-    monkeypatch.setattr(cli, "cmd_theory", boom)
+    monkeypatch.setattr(sbopt.cli.theory, "run", boom)
     parser_args = ["theory", "--mu", "0.3"]
-    assert cli.main(parser_args) == 1
+    assert sbopt.cli.main(parser_args) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "4096" in err[0]

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from _detection_layouts import diagonal
 
-from sbopt.detection.command import add_parser, run
+from sbopt.cli.detect import add_parser, run
 from sbopt.detection.fields import save_field_npz
 from sbopt.detection.synthetic import synthetic_field
 from sbopt.errors import InputError
@@ -21,7 +21,7 @@ EXCERPT = ROOT / "tests" / "data" / "lammps_excerpt.dump"
 KEYS = {"angle_deg", "angle_err_deg", "width", "n_points"}
 HARNESS = """
 import argparse, json, sys
-from sbopt.detection.command import add_parser
+from sbopt.cli.detect import add_parser
 from sbopt.errors import InputError
 ap = argparse.ArgumentParser(prog="sbopt"); add_parser(ap.add_subparsers())
 a = ap.parse_args(sys.argv[1:])
@@ -49,15 +49,26 @@ def diag_npz(tmp_path_factory):
 def test_run_on_a_grid(diag_npz, tmp_path):
     path, expected = diag_npz
     out = run(_parse(["detect", str(path), "--segment", "0.25", "--out", str(tmp_path)]))
-    assert set(out) == KEYS
+    assert set(out) == KEYS | {"figures"}
     assert out["angle_deg"] == pytest.approx(expected, abs=0.5)
     json.dumps(out)
     for name in ("diag_intensity.png", "diag_correlation.png"):
         assert (tmp_path / name).stat().st_size > 1000
+        assert str(tmp_path / name) in out["figures"]
+
+
+def test_no_figures_without_out(diag_npz, tmp_path, monkeypatch):
+    # figures only when asked for: nothing is written to the working directory
+    path, _ = diag_npz
+    work = tmp_path / "cwd"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    out = run(_parse(["detect", str(path), "--segment", "0.25"]))
+    assert set(out) == KEYS and list(work.iterdir()) == []
 
 
 def test_run_on_lammps_excerpt(tmp_path):
-    out = run(_parse(["detect", str(EXCERPT), "--segment", "6", "--kernel", "1.5", "--out", str(tmp_path)]))
+    out = run(_parse(["detect", str(EXCERPT), "--segment", "6", "--kernel", "1.5"]))
     assert set(out) == KEYS and 0 <= out["angle_deg"] <= 90 and out["n_points"] > 0
 
 

@@ -87,7 +87,7 @@ def test_free_vertex_family_errors():
 def test_optimize_cli_finds_midpoint():
     # models/configurations/lambda-free.json: tan(beta) = tan(alpha_MC)/2 for the paper's mu
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
-    r = subprocess.run([sys.executable, "-m", "sbopt.cli", "optimize", "models/configurations/lambda-free.json"],
+    r = subprocess.run([sys.executable, "-m", "sbopt", "optimize", "models/configurations/lambda-free.json"],
                        capture_output=True, text=True, cwd=ROOT, env=env)
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
@@ -107,12 +107,12 @@ def test_optimize_cli_symmetric_start_and_bad_symmetry_mode(tmp_path):
     f = tmp_path / "sym.json"
     f.write_text(json.dumps(data))
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
-    r = subprocess.run([sys.executable, "-m", "sbopt.cli", "optimize", str(f)], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "sbopt", "optimize", str(f)], capture_output=True, text=True,
                        cwd=ROOT, env=env)
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["solver"]["symmetry"] == {"transforms": ["mirror_x"], "check": "stable"}
     assert out["stress_ratio"] == pytest.approx(theory.stress_ratio_min(data["scene"]["mu"]), rel=1e-9)
-    r = subprocess.run([sys.executable, "-m", "sbopt.cli", "optimize", str(f), "--symmetry", "yes"],
+    r = subprocess.run([sys.executable, "-m", "sbopt", "optimize", str(f), "--symmetry", "yes"],
                        capture_output=True, text=True, cwd=ROOT, env=env)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--symmetry" in r.stderr

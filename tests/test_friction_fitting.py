@@ -17,7 +17,7 @@ import pytest
 
 from sbopt import theory
 from sbopt.errors import InputError
-from sbopt.fitting import Measurements, fit, read_measurements
+from sbopt.friction.fitting import Measurements, fit, read_measurements
 from sbopt.friction import IncompleteXSolver
 
 ROOT = Path(__file__).parents[1]
@@ -41,7 +41,7 @@ def write_csv(path, t, s, e=None):
 
 def sbopt(*args):
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
-    return subprocess.run([sys.executable, "-m", "sbopt.cli", *args], capture_output=True, text=True, cwd=ROOT, env=env)
+    return subprocess.run([sys.executable, "-m", "sbopt", *args], capture_output=True, text=True, cwd=ROOT, env=env)
 
 
 T_X = np.linspace(0.5, 3.0, 15)

@@ -17,7 +17,7 @@ import pytest
 from sbopt import theory
 from sbopt.errors import InputError
 from sbopt.layout import LayoutInfeasibleError, LayoutInputError, energy_stress_ratio, layout_search
-from sbopt.layout.command import add_parser
+from sbopt.cli.layout import add_parser
 from sbopt.layout.convert import band_polylines, layout_to_configuration
 from sbopt.layout.grid import Grid
 from sbopt.layout.lp import price, solve_lp
@@ -290,9 +290,12 @@ def test_command_json_and_plot(tmp_path):
         (["--aspect", "1", "--mu", "0.3", "--nodes", "3", "3", "--max-rounds", "0"], "--max-rounds"),
     ],
 )
-def test_command_bad_input_names_the_field(argv, field):
-    with pytest.raises(InputError, match=field):
-        cli(argv)
+def test_command_bad_input_names_the_field(argv, field, capsys):
+    from sbopt.cli import main
+
+    assert main(["layout", *argv]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and len(err.strip().splitlines()) == 1 and field in err
 
 
 def test_member_adding_lengthens_an_undrivable_start_set():

@@ -1,14 +1,13 @@
-"""The ``sbopt detect`` command: ``sbopt detect FILE --segment L [--kernel W]``.
+"""``sbopt detect FILE --segment L [--kernel W]``: the band angle and width in a field.
 
 Reads a gridded field (``.npz``) or particle data (CSV, ``.npz``, LAMMPS text
 dump), coarse-grains particles with a Gaussian kernel, computes ``C_I`` and
-prints (through the lead's ``cli.py``) the JSON
+prints the JSON
 ``{"angle_deg", "angle_err_deg", "width", "n_points"}``; writes the intensity map
-and the ``C_I(alpha)`` curve as PNG figures into ``--out``.
+and the ``C_I(alpha)`` curve as figures into ``--out DIR`` when it is given (never otherwise).
 
-``cli.py`` wires it: ``add_parser(subparsers)`` registers ``detect`` with
-``set_defaults(func=run)``; ``run(args)`` returns the JSON-able dict and raises
-:class:`sbopt.errors.InputError` on bad input.
+``add_parser(subparsers)`` registers ``detect``; ``run(args)`` returns the JSON-able
+dict and raises :class:`sbopt.errors.InputError` on bad input.
 """
 
 from __future__ import annotations
@@ -55,8 +54,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--format", choices=("auto", "npz", "csv", "lammps"), default="auto", help="input format")
     p.add_argument("--snapshots", default=None, help="snapshot selection START:STOP[:STEP] (python slice)")
     p.add_argument("--step", type=float, default=1.0, help="angle step in degrees (divides 180; default 1)")
-    p.add_argument("--out", default=".", help="directory for the figures (default: current directory)")
-    p.add_argument("--no-figures", action="store_true", help="do not write figures")
+    p.add_argument("--out", default=None, help="write the figures into this directory (default: no figures)")
+    p.add_argument("--no-figures", action="store_true", help="do not write figures even with --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
     return p
@@ -187,6 +186,7 @@ def run(args) -> dict:
     fields = _fields(data, args)
     res = detect(fields, args.segment, step_deg=getattr(args, "step", 1.0),
                  progress=False if getattr(args, "no_progress", False) else None)
-    if not getattr(args, "no_figures", False):
-        write_figures(res, fields[0], Path(getattr(args, "out", ".")), Path(args.file).stem)
-    return res.to_json()
+    out = res.to_json()
+    if getattr(args, "out", None) and not getattr(args, "no_figures", False):
+        out["figures"] = [str(p) for p in write_figures(res, fields[0], Path(args.out), Path(args.file).stem)]
+    return out

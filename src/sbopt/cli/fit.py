@@ -1,6 +1,6 @@
 """The ``sbopt fit`` command: ``sbopt fit DATA.csv --model x|incomplete-x|constant``.
 
-Prints (through ``cli.py``) ``{"model", "params": {"mu": {"value", "stderr"}, ...}, "residual", ...}``.
+Prints ``{"model", "params": {"mu": {"value", "stderr"}, ...}, "residual", ...}``.
 ``add_parser(subparsers)`` registers ``fit`` with ``set_defaults(func=run)``; ``run(args)``
 returns the JSON-able dict and raises :class:`sbopt.errors.InputError` on bad input.
 """
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from sbopt.fitting import MODELS, fit, read_measurements
+from sbopt.friction.fitting import MODELS, fit, read_measurements
 
 __all__ = ["add_parser", "run"]
 

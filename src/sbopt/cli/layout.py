@@ -1,14 +1,14 @@
-"""The ``sbopt layout`` subcommand and the drawing of a layout mechanism.
+"""``sbopt layout``: the global layout search (grid LP) and the drawing of its mechanism.
 
-``add_parser(subparsers)`` registers the command on the lead's argparse CLI;
-``run(args)`` returns the JSON-ready dictionary. Every bad input raises
-:class:`sbopt.errors.InputError` naming the field and its range.
+``add_parser(subparsers)`` registers the command; ``run(args)`` returns the JSON-ready
+dictionary. Every bad input raises :class:`sbopt.errors.InputError` naming the field and
+its range; a grid whose LP would not fit in memory is refused before it is built.
 
 Examples
 --------
 >>> import argparse
 >>> parser = argparse.ArgumentParser(prog="sbopt")
->>> add_parser(parser.add_subparsers(dest="command"))
+>>> _ = add_parser(parser.add_subparsers(dest="command"))
 >>> args = parser.parse_args(["layout", "--aspect", "1", "--mu", "0.3", "--nodes", "2", "2"])
 >>> out = args.func(args)
 >>> round(out["stress_ratio"], 6), len(out["bands"]), out["lp"]["solver"]
@@ -19,9 +19,11 @@ from __future__ import annotations
 
 import math
 
+from sbopt.cli.validate import integer, number
 from sbopt.errors import InputError
 from sbopt.layout.grid import LayoutInputError
 from sbopt.layout.search import LayoutResult, layout_search
+from sbopt.resources import check_memory
 from sbopt.scene import Scene
 
 __all__ = ["add_parser", "run", "plot_layout"]
@@ -34,15 +36,20 @@ def add_parser(subparsers) -> None:
         help="global layout search: least-dissipation mechanism over all bands between grid nodes (LP)",
         description="Discontinuity-layout-style LP over all bands joining nodes of an NX x NY grid.",
     )
-    p.add_argument("--aspect", type=float, required=True, help="tan(beta) = Ly / Lx, > 0")
-    p.add_argument("--mu", type=float, required=True, help="bulk friction coefficient, >= 0")
-    p.add_argument("--wall-friction", type=float, default=0.0, help="wall friction mu_w, >= 0 (default 0)")
-    p.add_argument("--nodes", type=int, nargs=2, metavar=("NX", "NY"), required=True, help="grid nodes per side, >= 2")
-    p.add_argument("--max-rounds", type=int, default=50, help="member-adding rounds, >= 1 (default 50)")
+    p.add_argument("--aspect", type=number("--aspect", low=0, strict_low=True), required=True,
+                   help="tan(beta) = Ly / Lx, > 0")
+    p.add_argument("--mu", type=number("--mu", low=0), required=True, help="bulk friction coefficient, >= 0")
+    p.add_argument("--wall-friction", type=number("--wall-friction", low=0), default=0.0,
+                   help="wall friction mu_w, >= 0 (default 0)")
+    p.add_argument("--nodes", type=integer("--nodes", low=2, high=401), nargs=2, metavar=("NX", "NY"), required=True,
+                   help="grid nodes per side, 2..401 (and within --max-memory)")
+    p.add_argument("--max-rounds", type=integer("--max-rounds", low=1), default=50,
+                   help="member-adding rounds, >= 1 (default 50)")
     p.add_argument("--full", action="store_true", help="solve over the full candidate set (no member adding)")
     p.add_argument("--solver", choices=("HIGHS", "CLARABEL"), default="HIGHS", help="LP solver (default HIGHS)")
     p.add_argument("--plot", metavar="FILE", default=None, help="draw the mechanism to FILE (png, pdf, svg)")
     p.set_defaults(func=run)
+    return p
 
 
 def _finite(name: str, value, low: float, strict: bool) -> float:
@@ -66,12 +73,29 @@ def run(args) -> dict:
     if not isinstance(rounds, int) or rounds < 1:
         raise LayoutInputError(f"--max-rounds must be an integer >= 1, got {rounds!r}")
     scene = Scene.from_aspect(aspect, mu, wall_friction=mu_w)
+    check_memory(estimate_memory(tuple(nodes), bool(getattr(args, "full", False))),
+                 f"layout --nodes {nodes[0]} {nodes[1]}", "use fewer --nodes")
     result = layout_search(scene, tuple(nodes), full=bool(getattr(args, "full", False)),
                            max_rounds=rounds, solver=getattr(args, "solver", "HIGHS"))
     out = result.to_dict()
     if getattr(args, "plot", None):
         out["plot"] = plot_layout(result, scene, args.plot)
     return out
+
+
+def estimate_memory(nodes: tuple[int, int], full: bool) -> float:
+    """Bytes the layout search needs, from the number of candidate bands (counted, not built).
+
+    Measured peak resident memory on 11x11 to 31x31 grids at tan(beta) = 1 (2026-12-15):
+    about 160 MB of interpreter and libraries, plus about 330 bytes per candidate with
+    member adding (the candidate arrays and the pricing) and 3.9 kB per candidate with
+    ``--full`` (the cvxpy problem over all of them). The estimate rounds these up to
+    400 bytes and 4 kB.
+    """
+    from sbopt.layout.grid import Grid
+
+    n = Grid.from_box(1.0, 1.0, nodes[0], nodes[1]).n_candidates()
+    return 200e6 + n * (4000.0 if full else 400.0)
 
 
 def plot_layout(result: LayoutResult, scene: Scene, path: str) -> str:

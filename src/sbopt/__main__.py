@@ -1,0 +1,5 @@
+"""``python -m sbopt``: the command line."""
+
+from sbopt.cli import main
+
+raise SystemExit(main())

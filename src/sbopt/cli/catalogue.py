@@ -1,0 +1,46 @@
+"""``sbopt catalogue SCENE.toml --aspect-range A:B:N --out DIR``: a sweep of rankings."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sbopt.cli.validate import input_file, integer, output_dir, progress_enabled
+from sbopt.errors import InputError
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(sub):
+    c = sub.add_parser("catalogue", help="a sweep of rankings over aspect ratios (and mu, mu_w): JSON, CSV, figures")
+    c.add_argument("scene", help="scene TOML (models/scenes/...)")
+    c.add_argument("--aspect-range", required=True, help="A:B:N, N aspect ratios tan(beta) > 0 from A to B")
+    c.add_argument("--mu-range", help="A:B:N (default: the scene's mu)")
+    c.add_argument("--wall-friction-range", help="A:B:N (default: the scene's mu_w)")
+    c.add_argument("--out", required=True, help="output directory (checked before the sweep starts)")
+    c.add_argument("--max-cells", type=integer("--max-cells", low=0), default=3)
+    c.add_argument("--max-reflections", type=integer("--max-reflections", low=0), default=2)
+    c.add_argument("--workers", type=integer("--workers", low=1), default=None,
+                   help="local processes, >= 1 (default: all cores; 1: serial)")
+    c.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
+    c.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    c.set_defaults(func=run)
+    return c
+
+
+def run(args) -> dict:
+    from sbopt.catalogue import parse_range, sweep, write_catalogue
+    from sbopt.scene import Scene
+
+    base = Scene.from_toml(input_file(args.scene, "SCENE"))
+    aspects = parse_range(args.aspect_range, "--aspect-range")
+    if np.any(aspects <= 0):
+        raise InputError(f"--aspect-range must be > 0, got {args.aspect_range}")
+    mus = parse_range(args.mu_range, "--mu-range") if args.mu_range else None
+    mws = parse_range(args.wall_friction_range, "--wall-friction-range") if args.wall_friction_range else None
+    out = output_dir(args.out)  # before the sweep: no work thrown away on an unwritable --out
+    cat = sweep(base, aspects, mus, mws, max_cells=args.max_cells, max_reflections=args.max_reflections,
+                workers=args.workers, scheduler=args.scheduler, progress=progress_enabled(args))
+    paths = write_catalogue(cat, out)
+    best = [{"aspect": r.scene.box.aspect, "mu": r.scene.mu, "wall_friction": r.scene.wall_friction,
+             "optimum": r.optimum} for r in cat.rankings]
+    return {"files": {k: str(v) for k, v in paths.items()}, "scenes": len(cat.rankings), "optima": best}

@@ -1,0 +1,41 @@
+"""``sbopt rank --aspect T --mu M``: every family of one scene, ranked by the dissipation.
+
+All of the rank command lives here (its flags and its run), so that it can grow in one place.
+"""
+
+from __future__ import annotations
+
+from sbopt.cli.validate import integer, number, progress_enabled
+
+__all__ = ["add_parser", "run", "scene_from_args"]
+
+
+def add_parser(sub):
+    r = sub.add_parser("rank", help="rank the optimal configurations of every family for one scene")
+    r.add_argument("--aspect", type=number("--aspect", low=0, strict_low=True), required=True,
+                   help="tan(beta) = Ly / Lx (> 0)")
+    r.add_argument("--mu", type=number("--mu", low=0), required=True, help="bulk friction coefficient (>= 0)")
+    r.add_argument("--wall-friction", type=number("--wall-friction", low=0), default=0.0,
+                   help="wall friction mu_w (>= 0, default 0)")
+    r.add_argument("--max-cells", type=integer("--max-cells", low=0), default=4,
+                   help="lattices q x r with q, r <= N (default 4)")
+    r.add_argument("--max-reflections", type=integer("--max-reflections", low=0), default=3,
+                   help="reflecting paths with up to K reflections (default 3)")
+    r.add_argument("--top", type=integer("--top", low=1), default=None, help="print only the best N configurations")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    r.set_defaults(func=run)
+    return r
+
+
+def scene_from_args(args):
+    from sbopt.scene import Scene
+
+    return Scene.from_aspect(args.aspect, mu=args.mu, wall_friction=args.wall_friction)
+
+
+def run(args) -> dict:
+    from sbopt.ranking import rank
+
+    r = rank(scene_from_args(args), max_cells=args.max_cells, max_reflections=args.max_reflections,
+             progress=progress_enabled(args))
+    return r.to_dict(top=args.top)

@@ -1,0 +1,80 @@
+"""Resource guards: estimate the memory of a request before allocating, and refuse what cannot fit.
+
+A command estimates its memory from its input (grid nodes, segments, particles and
+grid cells, families) and calls :func:`check_memory` before any large allocation.
+The limit is :func:`current_limit`: by default a quarter of the machine's physical
+memory, overridden for a block by :func:`memory_limit` (the command line's
+``--max-memory``). A refusal is a :class:`sbopt.errors.ResourceError` (exit 2) that
+names the estimate, the limit, and how to lower the request or raise the limit.
+
+Examples
+--------
+>>> parse_memory("1.5G") == int(1.5 * 2**30), parse_memory("500M") == 500 * 2**20
+(True, True)
+>>> with memory_limit(2**20):
+...     check_memory(2**30, "layout --nodes 401 401", "use fewer --nodes")
+Traceback (most recent call last):
+...
+sbopt.errors.ResourceError: layout --nodes 401 401: needs about 1.0 GiB, more than the memory limit of 1.0 MiB; use fewer --nodes, or raise the limit with --max-memory
+"""
+
+from __future__ import annotations
+
+import contextlib
+import contextvars
+import os
+import re
+
+from sbopt.errors import InputError, ResourceError
+
+__all__ = ["parse_memory", "default_limit", "current_limit", "memory_limit", "check_memory", "format_bytes"]
+
+_LIMIT: contextvars.ContextVar[int | None] = contextvars.ContextVar("sbopt_memory_limit", default=None)
+_UNITS = {"": 1, "B": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
+
+
+def parse_memory(text: str) -> int:
+    """``"4G"``, ``"500M"``, ``"123456"`` (bytes) -> bytes; an InputError names ``--max-memory``."""
+    m = re.fullmatch(r"\s*([0-9]*\.?[0-9]+)\s*([KMGT]?)(i?B)?\s*", str(text), flags=re.IGNORECASE)
+    if not m or float(m.group(1)) <= 0:
+        raise InputError(f"--max-memory must be a size > 0 such as 4G, 500M or 1048576 (bytes), got {text!r}")
+    return int(float(m.group(1)) * _UNITS[m.group(2).upper()])
+
+
+def default_limit() -> int:
+    """A quarter of the machine's physical memory (8 GiB when it cannot be read)."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 4
+    except (ValueError, OSError, AttributeError):  # pragma: no cover - non-POSIX
+        return 8 * 2**30
+
+
+def current_limit() -> int:
+    """The memory limit in force: the innermost :func:`memory_limit`, else :func:`default_limit`."""
+    v = _LIMIT.get()
+    return default_limit() if v is None else v
+
+
+@contextlib.contextmanager
+def memory_limit(limit: int | None):
+    """Set the memory limit (bytes) for a block; ``None`` keeps the default."""
+    token = _LIMIT.set(limit if limit is not None else _LIMIT.get())
+    try:
+        yield
+    finally:
+        _LIMIT.reset(token)
+
+
+def format_bytes(n: float) -> str:
+    for unit, f in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if n >= f:
+            return f"{n / f:.1f} {unit}"
+    return f"{int(n)} B"
+
+
+def check_memory(estimate: float, what: str, how_to_lower: str) -> None:
+    """Refuse (ResourceError, exit 2) when ``estimate`` bytes exceed the limit in force."""
+    limit = current_limit()
+    if estimate > limit:
+        raise ResourceError(f"{what}: needs about {format_bytes(estimate)}, more than the memory limit of "
+                            f"{format_bytes(limit)}; {how_to_lower}, or raise the limit with --max-memory")
