@@ -20,13 +20,14 @@ import shapely
 from shapely.geometry import LineString, Polygon
 from shapely.geometry.polygon import orient
 
+from sbopt.tolerances import DEFAULT as TOLERANCES
 from sbopt.errors import InputError
 from sbopt.scene import Box
 
 __all__ = ["ConfigurationError", "Arrangement", "build_arrangement", "DEFAULT_TOL"]
 
-#: Default snapping tolerance, relative to the box diagonal.
-DEFAULT_TOL = 1e-9
+#: Default snapping tolerance, relative to the box diagonal (:attr:`sbopt.tolerances.Tolerances.geometry`).
+DEFAULT_TOL = TOLERANCES.geometry
 
 
 class ConfigurationError(InputError):
@@ -227,7 +228,7 @@ def build_arrangement(box: Box, bands, tol: float = DEFAULT_TOL) -> Arrangement:
         common = set(_walls_of(pa, box)) & set(_walls_of(pc, box))
         if common:
             raise ConfigurationError(
-                f"band {b}: segment {tuple(pa)} -> {tuple(pc)} lies along the {common.pop()} wall"
+                f"band {b}: segment ({pa[0]:g}, {pa[1]:g}) -> ({pc[0]:g}, {pc[1]:g}) lies along the {common.pop()} wall"
             )
         segs.append((ra, rc))
         seg_band.append(b)
@@ -292,7 +293,7 @@ def build_arrangement(box: Box, bands, tol: float = DEFAULT_TOL) -> Arrangement:
     lines += [LineString([nodes[u], nodes[v]]) for u, v, _ in wall_edges]
     faces = [orient(f, 1.0) for f in shapely.get_parts(shapely.polygonize(lines))]
     area = sum(f.area for f in faces)
-    if abs(area - box.volume) > 1e-9 * box.volume:
+    if abs(area - box.volume) > TOLERANCES.area * box.volume:
         raise ConfigurationError(f"the arrangement does not tile the box (area {area:g} of {box.volume:g})")
 
     lookup = {(float(x), float(y)): n for n, (x, y) in enumerate(nodes)}

@@ -17,6 +17,7 @@ import numpy as np
 from sbopt.box import WALL_AXIS, WALL_TANGENT_AXIS, wall_velocity as _wall_velocity
 from sbopt.configuration import Topology
 from sbopt.linear import LinearSystem
+from sbopt.tolerances import DEFAULT as TOLERANCES
 
 __all__ = [
     "WALL_AXIS",
@@ -74,7 +75,7 @@ class KinematicSolution:
     null: np.ndarray
 
 
-def solve_kinematics(system: LinearSystem, velocity_scale: float, tol: float = 1e-9) -> KinematicSolution:
+def solve_kinematics(system: LinearSystem, velocity_scale: float, tol: float = TOLERANCES.kinematics) -> KinematicSolution:
     """Solve a numeric :func:`kinematic_system` (SVD: rank, particular solution, null space)."""
     A = system.matrix()
     b = np.asarray(system.rhs, float)

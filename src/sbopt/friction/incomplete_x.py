@@ -45,7 +45,8 @@ import casadi as ca
 import numpy as np
 
 from sbopt import theory
-from sbopt.errors import InputError
+from sbopt.errors import InputError, NumericalError
+from sbopt.tolerances import DEFAULT as TOLERANCES
 
 __all__ = [
     "IncompleteXResult",
@@ -285,17 +286,17 @@ class IncompleteXSolver:
         if x0 is None:
             x0 = self._start(t, mu, mu_w)
         sol = self._solver(x0=x0, p=[t, mu, mu_w], lbx=[1e-6, 0, 0, 0], ubx=[_HALF_PI - _EDGE, ca.inf, ca.inf, ca.inf],
-                           lbg=[0, 0, 0, 0, 1e-9], ubg=[0, 0, 0, ca.inf, ca.inf])
+                           lbg=[0, 0, 0, 0, TOLERANCES.strict], ubg=[0, 0, 0, ca.inf, ca.inf])
         stats = self._solver.stats()
         xs = np.asarray(sol["x"]).ravel()
         ok = bool(stats["success"]) and bool(np.all(np.isfinite(xs)))
         if not ok:
-            raise InputError(f"incomplete X: IPOPT did not converge at aspect={t:g} ({stats['return_status']})")
+            raise NumericalError(f"incomplete X: IPOPT did not converge at aspect={t:g} ({stats['return_status']})")
         a2 = max(float(xs[0]), beta)  # the bound alpha2 >= beta holds to 1e-13; clip the rounding
         state = model_at(a2, t, mu, mu_w)  # forces and dissipation parts at the optimum (same equations)
         rel = abs(state.stress_ratio - xs[3]) / xs[3]
         if rel > 1e-8:
-            raise InputError(f"incomplete X: NLP and force balance disagree at aspect={t:g} (rel {rel:.2e})")
+            raise NumericalError(f"incomplete X: NLP and force balance disagree at aspect={t:g} (rel {rel:.2e})")
         joined = a2 - beta < 1e-7
         return IncompleteXResult(t, mu, mu_w, ok, str(stats["return_status"]), int(stats["iter_count"]), joined, state)
 
@@ -304,7 +305,7 @@ class IncompleteXSolver:
         """A feasible start: the first of alpha_MC, the middle of [beta, alpha_MC], beta (+) that balances."""
         beta, a_mc = max(math.atan(t), math.atan(mu)), theory.alpha_mc(mu)
         for a in (a_mc, (beta + a_mc) / 2, beta + 1e-6):
-            a = min(max(a, beta + 1e-9), _HALF_PI - 0.01)
+            a = min(max(a, beta + TOLERANCES.strict), _HALF_PI - 0.01)
             try:
                 st = model_at(a, t, mu, mu_w)
             except InputError:
@@ -319,6 +320,6 @@ class IncompleteXSolver:
         for t in np.ravel(np.asarray(aspects, dtype=float)):
             r = self.solve(float(t), mu, mu_w, x0=x0)
             st = r.state
-            x0 = [max(st.alpha2, math.atan(t) + 1e-9), st.P1, st.P2, st.stress_ratio]
+            x0 = [max(st.alpha2, math.atan(t) + TOLERANCES.strict), st.P1, st.P2, st.stress_ratio]
             out.append(r)
         return out

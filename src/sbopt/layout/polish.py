@@ -8,6 +8,7 @@ dissipation over the free vertices.
 
 from __future__ import annotations
 
+from sbopt.tolerances import DEFAULT as TOLERANCES
 from sbopt.families.custom import free_vertex_family
 from sbopt.layout.convert import band_polylines
 from sbopt.layout.search import LayoutResult
@@ -30,7 +31,7 @@ def _vertex(p, box, tol):
 
 def layout_family(result: LayoutResult, scene: Scene):
     """A family whose parameters are the LP mechanism's wall vertices (corners stay fixed)."""
-    tol = 1e-9 * scene.box.size
+    tol = TOLERANCES.length(scene.box)
     bands = [[_vertex(p, scene.box, tol) for p in poly] for poly in band_polylines(result)]
     return free_vertex_family(bands, scene.box)
 

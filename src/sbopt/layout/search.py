@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sbopt.tolerances import DEFAULT as TOLERANCES
 from sbopt.layout.grid import WALL_CODES, Grid, LayoutInputError, Segments
 from sbopt.layout.lp import SOLVERS, LayoutInfeasibleError, LPSolution, price, solve_lp
 from sbopt.scene import Scene
@@ -129,7 +130,7 @@ def _positive_int(name: str, value, low: int) -> int:
 
 def _result(grid: Grid, scene: Scene, cand: Segments, sol: LPSolution, rounds, total, t0, full, delta, lam) -> LayoutResult:
     rate = scene.loading.strain_rate
-    scale = 1e-9 * max(1.0, float(np.max(np.abs(sol.slip), initial=0.0)), float(np.max(np.abs(sol.wall_slip), initial=0.0)))
+    scale = TOLERANCES.slip * max(1.0, float(np.max(np.abs(sol.slip), initial=0.0)), float(np.max(np.abs(sol.wall_slip), initial=0.0)))
     bands = []
     for k in np.flatnonzero(np.abs(sol.slip) > scale):
         i0, j0 = grid.ij(cand.start[k])
