@@ -18,7 +18,7 @@ from sbopt.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[1]
 EXCERPT = ROOT / "tests" / "data" / "lammps_excerpt.dump"
-KEYS = {"angle_deg", "angle_err_deg", "width", "n_points"}
+KEYS = {"outcome", "angle_deg", "angle_err_deg", "width", "n_points"}
 HARNESS = """
 import argparse, json, sys
 from sbopt.cli.detect import add_parser

@@ -13,11 +13,13 @@ dict and raises :class:`sbopt.errors.InputError` on bad input.
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 from pathlib import Path
 
 import numpy as np
 
+from sbopt.detection.correlation import DetectionError
 from sbopt.detection.detect import DetectionResult, detect
 from sbopt.detection.fields import FieldError, VelocityField, is_grid_npz, load_field_npz
 from sbopt.detection.intensity import shear_intensity
@@ -31,8 +33,11 @@ from sbopt.detection.particles import (
     read_particles_npz,
 )
 from sbopt.errors import InputError
+from sbopt.resources import check_memory
 
-__all__ = ["add_parser", "run", "load_input", "parse_snapshots", "write_figures"]
+__all__ = ["add_parser", "run", "load_input", "parse_snapshots", "write_figures", "coarse_grain_memory"]
+
+log = logging.getLogger("sbopt")
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -134,11 +139,36 @@ def _fields(data, args) -> list[VelocityField]:
     if spacing is not None and not (math.isfinite(spacing) and spacing > 0):
         raise ParticleError(f"--spacing must be a finite length > 0, got {spacing!r}")
     box = getattr(args, "box", None)
+    check_memory(coarse_grain_memory(data, kernel, spacing, box), f"detect --kernel {kernel:g}",
+                 "use a larger --kernel or --spacing, or fewer --snapshots")
     if box is not None:
         return [coarse_grain(Particles(data.frames, tuple(box)), kernel, spacing)]
     if data.box is not None:
         return [coarse_grain(data, kernel, spacing)]
     return coarse_grain_each(data, kernel, spacing)
+
+
+def coarse_grain_memory(data: Particles, kernel: float, spacing: float | None, box=None) -> float:
+    """Bytes of the coarse graining and the correlation, from the grid the kernel implies.
+
+    Per frame the Gaussian weights are dense ``N x nx`` and ``N x ny`` arrays (N particles),
+    three of each; the fields kept are ``vx, vy`` on ``nx x ny`` for every frame, and the
+    intensity and correlation add about two more such arrays.
+    """
+    h = kernel / 2.0 if spacing is None else spacing
+    total = 0.0
+    for f in data.frames:
+        if box is not None:
+            x0, x1, y0, y1 = box
+        elif data.box is not None:
+            x0, x1, y0, y1 = data.box
+        else:
+            x0, x1 = float(np.min(f.x)), float(np.max(f.x))
+            y0, y1 = float(np.min(f.y)), float(np.max(f.y))
+        nx = max(3.0, abs(x1 - x0) / h)
+        ny = max(3.0, abs(y1 - y0) / h)
+        total += 8.0 * (4.0 * nx * ny + 3.0 * f.x.size * (nx + ny))
+    return total
 
 
 def write_figures(result: DetectionResult, field: VelocityField, out: Path, stem: str) -> list[Path]:
@@ -184,9 +214,16 @@ def run(args) -> dict:
     """Run ``detect`` for parsed ``args``; return ``{"angle_deg", "angle_err_deg", "width", "n_points"}``."""
     data = load_input(args.file, getattr(args, "format", "auto"))
     fields = _fields(data, args)
-    res = detect(fields, args.segment, step_deg=getattr(args, "step", 1.0),
-                 progress=False if getattr(args, "no_progress", False) else None)
-    out = res.to_json()
+    try:
+        res = detect(fields, args.segment, step_deg=getattr(args, "step", 1.0),
+                     progress=False if getattr(args, "no_progress", False) else None)
+    except DetectionError as exc:
+        if "no band found" not in str(exc):
+            raise
+        log.info("detect: no band found: %s", exc)  # a valid field without a band is a result
+        return {"outcome": "no band found", "reason": str(exc), "angle_deg": None, "angle_err_deg": None,
+                "width": None, "n_points": 0}
+    out = {"outcome": "ok", **res.to_json()}
     if getattr(args, "out", None) and not getattr(args, "no_figures", False):
         out["figures"] = [str(p) for p in write_figures(res, fields[0], Path(args.out), Path(args.file).stem)]
     return out

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from sbopt.cli.validate import check_bands, read_json
 from sbopt.errors import InputError
+from sbopt.resources import check_memory
 
-__all__ = ["add_parser", "run", "load_layout"]
+__all__ = ["add_parser", "run", "load_layout", "guard_layout", "guard_configuration", "kinematics_memory"]
 
 
 def add_parser(sub):
@@ -35,13 +36,40 @@ def load_layout(path: str, wall_vertices: bool = False):
     return scene, check_bands(data["bands"], "bands", wall_vertices=wall_vertices)
 
 
+def kinematics_memory(rows: int, cols: int) -> float:
+    """Bytes of the dense kinematics: ``A`` (rows x cols), the SVD's ``U`` (rows x rows) and
+    ``Vt`` (cols x cols), and about as much again in LAPACK's work space and the statics."""
+    return 2.0 * 8.0 * (rows * rows + rows * cols + cols * cols)
+
+
+def guard_layout(bands, what: str) -> None:
+    """Refuse before the arrangement when the input segments alone exceed the memory limit.
+
+    Each input segment gives at least one band segment (one row of the kinematics) and
+    closes at most one domain, so ``S`` segments need at least the SVD of an ``S x S`` block.
+    """
+    S = sum(len(b) - 1 for b in bands)
+    check_memory(kinematics_memory(S, 0) / 2.0, f"{what}: {S} band segments", "evaluate fewer bands at once")
+
+
+def guard_configuration(config, what: str) -> None:
+    """Refuse before the evaluator when the noded layout's kinematics exceed the memory limit."""
+    topo = config.topology
+    rows, cols = len(topo.contacts) + len(topo.segments), 2 * topo.n_domains
+    check_memory(kinematics_memory(rows, cols), f"{what}: {len(topo.segments)} segments, {topo.n_domains} domains",
+                 "evaluate fewer bands at once")
+
+
 def run(args) -> dict:
     from sbopt.configuration import Configuration
     from sbopt.evaluate import evaluate
 
     scene, bands = load_layout(args.file)
+    guard_layout(bands, "evaluate")
     config = Configuration.from_bands(scene.box, bands)
+    guard_configuration(config, "evaluate")
     ev = evaluate(scene, config)
-    out = {"scene": scene.to_dict()}
+    outcome = "ok" if ev.realizable else ("not realizable" if ev.admissible else "not admissible")
+    out = {"outcome": outcome, "scene": scene.to_dict()}
     out.update(ev.to_dict(config))
     return out

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 
+from sbopt.cli.validate import input_file
 from sbopt.friction.fitting import MODELS, fit, read_measurements
 
 __all__ = ["add_parser", "run"]
@@ -24,10 +25,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("file", help="CSV: aspect, stress_ratio, optional stress_ratio_err; '#' lines are comments")
     p.add_argument("--model", choices=MODELS, required=True, help="x, incomplete-x or constant")
+    p.add_argument("--errors", metavar="COLUMN", default=None,
+                   help="column of measured error bars of the stress ratio (default: stress_ratio_err if present); "
+                        "with error bars the fit reports chi^2, dof, reduced chi^2 and p, and warns when rejected")
     p.set_defaults(func=run)
     return p
 
 
 def run(args) -> dict:
     """Fit and return the JSON-able result."""
-    return fit(read_measurements(args.file), args.model).to_dict()
+    path = input_file(args.file, "FILE")
+    return fit(read_measurements(path, errors=args.errors), args.model).to_dict()

@@ -17,16 +17,20 @@ Examples
 
 from __future__ import annotations
 
+import logging
 import math
 
 from sbopt.cli.validate import integer, number
 from sbopt.errors import InputError
 from sbopt.layout.grid import LayoutInputError
+from sbopt.layout.lp import LayoutInfeasibleError
 from sbopt.layout.search import LayoutResult, layout_search
 from sbopt.resources import check_memory
 from sbopt.scene import Scene
 
-__all__ = ["add_parser", "run", "plot_layout"]
+__all__ = ["add_parser", "run", "plot_layout", "estimate_memory"]
+
+log = logging.getLogger("sbopt")
 
 
 def add_parser(subparsers) -> None:
@@ -75,9 +79,14 @@ def run(args) -> dict:
     scene = Scene.from_aspect(aspect, mu, wall_friction=mu_w)
     check_memory(estimate_memory(tuple(nodes), bool(getattr(args, "full", False))),
                  f"layout --nodes {nodes[0]} {nodes[1]}", "use fewer --nodes")
-    result = layout_search(scene, tuple(nodes), full=bool(getattr(args, "full", False)),
-                           max_rounds=rounds, solver=getattr(args, "solver", "HIGHS"))
-    out = result.to_dict()
+    try:
+        result = layout_search(scene, tuple(nodes), full=bool(getattr(args, "full", False)),
+                               max_rounds=rounds, solver=getattr(args, "solver", "HIGHS"))
+    except LayoutInfeasibleError as exc:  # a valid scene without a solution is a result, not an error
+        log.info("layout: infeasible: %s", exc)
+        return {"outcome": "infeasible", "reason": str(exc), "stress_ratio": None, "dissipation": None,
+                "bands": [], "scene": scene.to_dict(), "nodes": list(nodes)}
+    out = {"outcome": "ok", **result.to_dict()}
     if getattr(args, "plot", None):
         out["plot"] = plot_layout(result, scene, args.plot)
     return out

@@ -38,4 +38,5 @@ def run(args) -> dict:
 
     r = rank(scene_from_args(args), max_cells=args.max_cells, max_reflections=args.max_reflections,
              progress=progress_enabled(args))
-    return r.to_dict(top=args.top)
+    out = r.to_dict(top=args.top)
+    return {"outcome": "ok" if r.configurations else "not realizable", **out}
