@@ -34,7 +34,7 @@ class ConfigurationError(InputError):
     """An invalid band layout; the message says which band, where and why."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: equality is identity, hash works
 class Arrangement:
     """Result of :func:`build_arrangement`.
 

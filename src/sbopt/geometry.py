@@ -28,7 +28,7 @@ from sbopt.configuration import Configuration
 __all__ = ["Geometry", "node_positions", "geometry"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: equality is identity, hash works
 class Geometry:
     """Per segment ``normals``, ``tangents``, ``lengths``; per contact ``contact_lengths``."""
 

@@ -60,7 +60,7 @@ def wall_slip_system(topo: Topology) -> LinearSystem:
     return LinearSystem.from_entries(entries, [0.0] * len(topo.contacts), (len(topo.contacts), 2 * topo.n_domains))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: equality is identity, hash works
 class KinematicSolution:
     """Least-squares solution of the kinematics and its null space.
 

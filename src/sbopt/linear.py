@@ -40,7 +40,7 @@ def stack(values: Sequence[Any]):
     return np.asarray([float(v) for v in values], dtype=float)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: equality is identity, hash works
 class LinearSystem:
     """``A x = rhs`` with ``A`` given as triplets; ``vals`` and ``rhs`` numeric or symbolic."""
 

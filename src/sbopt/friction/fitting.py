@@ -46,7 +46,7 @@ _PARAMS = {"x": ("mu",), "constant": ("mu",), "incomplete-x": ("mu", "mu_w")}
 _PENALTY = 1e3  # residual of a point where the trial parameters leave the model's domain
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: equality is identity, hash works
 class Measurements:
     """Measured points: ``aspect = tan(beta) > 0``, ``stress_ratio >= 1``, optional ``stress_ratio_err > 0``."""
 
