@@ -13,7 +13,7 @@ import argparse
 from pathlib import Path
 
 from sbopt.catalogue import read_catalogue, sweep, write_catalogue
-from sbopt.friction.plots import frictional_curve_figure
+from sbopt.plot.friction import frictional_curve_figure
 from sbopt.scene import Scene
 
 ROOT = Path(__file__).parents[1]

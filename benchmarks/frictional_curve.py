@@ -13,7 +13,7 @@ import math
 from pathlib import Path
 
 from sbopt.friction.fitting import read_measurements
-from sbopt.friction.plots import frictional_curve_figure, frictional_curves
+from sbopt.plot.friction import frictional_curve_figure, frictional_curves
 from sbopt.scene import Scene
 
 ROOT = Path(__file__).parents[1]

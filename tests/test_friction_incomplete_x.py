@@ -151,12 +151,16 @@ def test_unresolved_dissipation_is_nonnegative(mu, mu_w):
     # consistency: the part of e the model does not resolve (half-X and grey bands) is >= 0, and 0 on the X
     lock = locking_aspect(mu, mu_w)
     t_max = math.tan(theory.alpha_mc(mu))
+    compared = 0
     for t in np.linspace(lock * 1.05 + 1e-3, t_max * 0.99, 7):
         r = IncompleteXSolver().solve(t, mu, mu_w)
         assert r.state.e_rest >= -1e-10
-        assert r.stress_ratio <= theory.x_stress_ratio(t, mu) * (1 + 1e-9) if t > mu else True
+        if t > mu:  # where the X exists, the incomplete X is not above it
+            assert r.stress_ratio <= theory.x_stress_ratio(t, mu) * (1 + 1e-9)
+            compared += 1
         if r.joined_x:
             assert r.state.e_rest == pytest.approx(0.0, abs=1e-9)
+    assert compared > 0
 
 
 def test_strong_wall_friction_never_beats_the_x():
@@ -190,7 +194,7 @@ def test_bad_parameters_raise():
 
 
 def test_figure_accepts_the_rankings_best(tmp_path):
-    from sbopt.friction.plots import frictional_curve_figure, frictional_curves
+    from sbopt.plot.friction import frictional_curve_figure, frictional_curves
 
     c = frictional_curves(MU, MU_W, (0.3, 2.0), 8)
     assert all(s < theory.x_stress_ratio(t, MU) + 1e-9 for t, s, _ in c["incomplete_x"])

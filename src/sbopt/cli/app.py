@@ -22,14 +22,15 @@ import sys
 import warnings
 from typing import Sequence
 
-from sbopt.cli import catalogue, detect, evaluate, fit, layout, optimize, rank, theory
+from sbopt.cli import catalogue, detect, evaluate, fit, layout, optimize, plot, rank, theory
 from sbopt.cli.output import emit, render
+from sbopt.cli.summary import SUMMARIES, add_summary_arg
 from sbopt.errors import InputError, NumericalError
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
 #: The commands, in the order of the help text; each module has ``add_parser`` and ``run``.
-COMMANDS = (theory, evaluate, optimize, rank, catalogue, layout, detect, fit)
+COMMANDS = (theory, evaluate, optimize, rank, catalogue, layout, detect, fit, plot)
 
 log = logging.getLogger("sbopt")
 
@@ -55,6 +56,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for module in COMMANDS:
         sp = module.add_parser(sub)
+        if sp.prog.split()[-1] in SUMMARIES:
+            add_summary_arg(sp)
         sp.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
         sp.add_argument("--max-memory", type=parse_memory, default=argparse.SUPPRESS, metavar="SIZE",
                         help=argparse.SUPPRESS)
@@ -88,7 +91,7 @@ def _run(argv, handler: "_Capture") -> tuple[int, str | None, str | None]:
         handler.setLevel(logging.DEBUG if args.verbose > 1 else logging.INFO)
         with memory_limit(args.max_memory):
             result = args.func(args)
-            summary = result.pop("_summary", None) if isinstance(result, dict) else None
+            summary = SUMMARIES[args.command](result) if getattr(args, "summary", False) else None
             return 0, render(result, summary), None
     except InputError as exc:
         log.info("input error", exc_info=True)

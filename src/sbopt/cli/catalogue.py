@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sbopt.cli.validate import input_file, integer, output_dir, progress_enabled
+from sbopt.cli.validate import input_file, integer, output_dir, progress_enabled, write_figure
 from sbopt.errors import InputError
 
 __all__ = ["add_parser", "run"]
@@ -17,6 +17,9 @@ def add_parser(sub):
     c.add_argument("--mu-range", help="A:B:N (default: the scene's mu)")
     c.add_argument("--wall-friction-range", help="A:B:N (default: the scene's mu_w)")
     c.add_argument("--out", required=True, help="output directory (checked before the sweep starts)")
+    c.add_argument("--format", dest="figure_format", choices=("png", "pdf", "svg"), default="png",
+                   help="file format of the figures (default png)")
+    c.add_argument("--no-figures", action="store_true", help="write only catalogue.json and summary.csv")
     c.add_argument("--max-cells", type=integer("--max-cells", low=0), default=3)
     c.add_argument("--max-reflections", type=integer("--max-reflections", low=0), default=2)
     c.add_argument("--workers", type=integer("--workers", low=1), default=None,
@@ -25,6 +28,21 @@ def add_parser(sub):
     c.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     c.set_defaults(func=run)
     return c
+
+
+def _figures(cat, args) -> dict:
+    """The catalogue's figures: best class per (mu, mu_w), the class curves, and the middle scene's optimum."""
+    from sbopt.catalogue import rebuild
+    from sbopt.plot import plot_class_dissipation, plot_configuration, plot_stress_ratio_curve
+
+    files = {"stress_ratio": write_figure(plot_stress_ratio_curve(cat), args, "stress_ratio"),
+             "classes": write_figure(plot_class_dissipation(cat), args, "dissipation_classes")}
+    r0 = cat.rankings[len(cat.rankings) // 2]
+    if r0.configurations:
+        c0 = r0.configurations[0]
+        files["optimum"] = write_figure(plot_configuration(rebuild(c0, r0.scene), r0.scene, title=c0.label), args,
+                                        "optimum")
+    return files
 
 
 def run(args) -> dict:
@@ -40,7 +58,9 @@ def run(args) -> dict:
     out = output_dir(args.out)  # before the sweep: no work thrown away on an unwritable --out
     cat = sweep(base, aspects, mus, mws, max_cells=args.max_cells, max_reflections=args.max_reflections,
                 workers=args.workers, scheduler=args.scheduler, progress=progress_enabled(args))
-    paths = write_catalogue(cat, out)
+    paths = write_catalogue(cat, out, figures=False)
+    if not args.no_figures:
+        paths.update(_figures(cat, args))
     best = [{"aspect": r.scene.box.aspect, "mu": r.scene.mu, "wall_friction": r.scene.wall_friction,
              "optimum": r.optimum} for r in cat.rankings]
-    return {"files": {k: str(v) for k, v in paths.items()}, "scenes": len(cat.rankings), "optima": best}
+    return {"outcome": "ok", "files": {k: str(v) for k, v in paths.items()}, "scenes": len(cat.rankings), "optima": best}

@@ -22,7 +22,6 @@ import numpy as np
 from sbopt.detection.correlation import DetectionError
 from sbopt.detection.detect import DetectionResult, detect
 from sbopt.detection.fields import FieldError, VelocityField, is_grid_npz, load_field_npz
-from sbopt.detection.intensity import shear_intensity
 from sbopt.detection.particles import (
     ParticleError,
     Particles,
@@ -32,6 +31,7 @@ from sbopt.detection.particles import (
     read_particles_csv,
     read_particles_npz,
 )
+from sbopt.cli.validate import add_figure_args, output_dir
 from sbopt.errors import InputError
 from sbopt.resources import check_memory
 
@@ -56,10 +56,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--spacing", type=float, default=None, help="coarse-graining grid spacing (default W/2)")
     p.add_argument("--box", type=float, nargs=4, metavar=("X0", "X1", "Y0", "Y1"), default=None,
                    help="box of the particle data (default: each frame's particle extent)")
-    p.add_argument("--format", choices=("auto", "npz", "csv", "lammps"), default="auto", help="input format")
+    p.add_argument("--input-format", choices=("auto", "npz", "csv", "lammps"), default="auto",
+                   help="format of FILE (default: from the suffix, or a LAMMPS dump by its first line)")
     p.add_argument("--snapshots", default=None, help="snapshot selection START:STOP[:STEP] (python slice)")
     p.add_argument("--step", type=float, default=1.0, help="angle step in degrees (divides 180; default 1)")
-    p.add_argument("--out", default=None, help="write the figures into this directory (default: no figures)")
+    add_figure_args(p, "the intensity map and the C_I(alpha) curve (<stem>_intensity, <stem>_correlation)")
     p.add_argument("--no-figures", action="store_true", help="do not write figures even with --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -171,48 +172,18 @@ def coarse_grain_memory(data: Particles, kernel: float, spacing: float | None, b
     return total
 
 
-def write_figures(result: DetectionResult, field: VelocityField, out: Path, stem: str) -> list[Path]:
-    """``<stem>_intensity.png`` (mean ``I`` over the snapshots) and ``<stem>_correlation.png``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def write_figures(result: DetectionResult, fields, out: Path, stem: str, fmt: str = "png") -> list[Path]:
+    """``<stem>_intensity.<fmt>`` (mean intensity over the pooled snapshots) and ``<stem>_correlation.<fmt>``."""
+    from sbopt.plot import plot_correlation, plot_intensity, save
 
     out.mkdir(parents=True, exist_ok=True)
-    paths = [out / f"{stem}_intensity.png", out / f"{stem}_correlation.png"]
-    i_mean = shear_intensity(field.snapshots(slice(0, min(field.nt, 50)))).mean(axis=0)
-    fig, ax = plt.subplots(figsize=(5, 5 * field.ny / field.nx + 0.5))
-    x0, x1, y0, y1 = field.extent
-    im = ax.imshow(i_mean, origin="lower", extent=(x0, x1, y0, y1), cmap="magma", aspect="equal")
-    fig.colorbar(im, ax=ax, label=r"$I_{vg}=|\nabla v|^2$")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
-    ax.set_title(f"local shear intensity (mean of {min(field.nt, 50)} snapshot(s))")
-    fig.tight_layout()
-    fig.savefig(paths[0], dpi=110)
-    plt.close(fig)
-
-    c = result.curve
-    fig, ax = plt.subplots(figsize=(5.5, 4))
-    ax.plot(c.folded_angles_deg, c.folded_values, "+", label=f"$C_I$, l = {c.segment:g}")
-    f = result.fit
-    if f.fit_ok:
-        a = np.linspace(0, 90, 361)
-        ax.plot(a, f.model(a), "-",
-                label=f"Gaussian fit: {f.angle_deg:.2f} $\\pm$ {result.angle_err_deg:.2f}$^\\circ$")
-    ax.set_xlabel(r"$\alpha$ (degrees, $\alpha$ and $180^\circ-\alpha$ folded)")
-    ax.set_ylabel(r"$C_I(\alpha, l)$")
-    ax.set_xlim(0, 90)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(paths[1], dpi=110)
-    plt.close(fig)
-    return paths
+    return [save(plot_intensity(fields), out / f"{stem}_intensity.{fmt}"),
+            save(plot_correlation(result), out / f"{stem}_correlation.{fmt}")]
 
 
 def run(args) -> dict:
     """Run ``detect`` for parsed ``args``; return ``{"angle_deg", "angle_err_deg", "width", "n_points"}``."""
-    data = load_input(args.file, getattr(args, "format", "auto"))
+    data = load_input(args.file, getattr(args, "input_format", "auto"))
     fields = _fields(data, args)
     try:
         res = detect(fields, args.segment, step_deg=getattr(args, "step", 1.0),
@@ -225,5 +196,7 @@ def run(args) -> dict:
                 "width": None, "n_points": 0}
     out = {"outcome": "ok", **res.to_json()}
     if getattr(args, "out", None) and not getattr(args, "no_figures", False):
-        out["figures"] = [str(p) for p in write_figures(res, fields[0], Path(args.out), Path(args.file).stem)]
+        output_dir(args.out)
+        out["figures"] = [str(p) for p in write_figures(res, fields, Path(args.out), Path(args.file).stem,
+                                                        getattr(args, "figure_format", "png"))]
     return out

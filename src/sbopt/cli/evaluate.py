@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from sbopt.cli.validate import check_bands, read_json
+from sbopt.cli.validate import add_figure_args, check_bands, output_dir, read_json, write_figure
 from sbopt.errors import InputError
 from sbopt.resources import check_memory
 
@@ -12,6 +12,7 @@ __all__ = ["add_parser", "run", "load_layout", "guard_layout", "guard_configurat
 def add_parser(sub):
     e = sub.add_parser("evaluate", help="evaluate a band layout (JSON file with 'scene' and 'bands')")
     e.add_argument("file", help="JSON {\"scene\": {...}, \"bands\": [[[x, y], ...], ...]}")
+    add_figure_args(e, "the layout's figure (configuration.FORMAT)")
     e.set_defaults(func=run)
     return e
 
@@ -65,6 +66,8 @@ def run(args) -> dict:
     from sbopt.evaluate import evaluate
 
     scene, bands = load_layout(args.file)
+    if args.out:
+        output_dir(args.out)
     guard_layout(bands, "evaluate")
     config = Configuration.from_bands(scene.box, bands)
     guard_configuration(config, "evaluate")
@@ -72,4 +75,9 @@ def run(args) -> dict:
     outcome = "ok" if ev.realizable else ("not realizable" if ev.admissible else "not admissible")
     out = {"outcome": outcome, "scene": scene.to_dict()}
     out.update(ev.to_dict(config))
+    out["bands"] = [[list(p) for p in band] for band in bands]
+    if args.out:
+        from sbopt.plot import plot_configuration
+
+        out["figures"] = [write_figure(plot_configuration(config, scene, evaluation=ev), args, "configuration")]
     return out

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 
-from sbopt.cli.validate import input_file
+from sbopt.cli.validate import add_figure_args, input_file, output_dir, write_figure
 from sbopt.friction.fitting import MODELS, fit, read_measurements
 
 __all__ = ["add_parser", "run"]
@@ -28,6 +28,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--errors", metavar="COLUMN", default=None,
                    help="column of measured error bars of the stress ratio (default: stress_ratio_err if present); "
                         "with error bars the fit reports chi^2, dof, reduced chi^2 and p, and warns when rejected")
+    add_figure_args(p, "data, fit and residuals (fit.FORMAT)")
     p.set_defaults(func=run)
     return p
 
@@ -35,4 +36,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def run(args) -> dict:
     """Fit and return the JSON-able result."""
     path = input_file(args.file, "FILE")
-    return fit(read_measurements(path, errors=args.errors), args.model).to_dict()
+    if args.out:
+        output_dir(args.out)
+    data = read_measurements(path, errors=args.errors)
+    result = fit(data, args.model)
+    out = {"outcome": "ok", **result.to_dict()}
+    out["points"] = {"aspect": data.aspect.tolist(), "stress_ratio": data.stress_ratio.tolist(),
+                     "stress_ratio_err": None if data.stress_ratio_err is None else data.stress_ratio_err.tolist()}
+    out["fitted"], out["residuals"] = list(result.fitted), list(result.residuals)
+    if args.out:
+        from sbopt.plot import plot_fit
+
+        out["figures"] = [write_figure(plot_fit(data, result), args, "fit")]
+    return out

@@ -20,15 +20,14 @@ from __future__ import annotations
 import logging
 import math
 
-from sbopt.cli.validate import integer, number
-from sbopt.errors import InputError
+from sbopt.cli.validate import add_figure_args, integer, number, write_figure
 from sbopt.layout.grid import LayoutInputError
 from sbopt.layout.lp import LayoutInfeasibleError
-from sbopt.layout.search import LayoutResult, layout_search
+from sbopt.layout.search import layout_search
 from sbopt.resources import check_memory
 from sbopt.scene import Scene
 
-__all__ = ["add_parser", "run", "plot_layout", "estimate_memory"]
+__all__ = ["add_parser", "run", "estimate_memory"]
 
 log = logging.getLogger("sbopt")
 
@@ -51,7 +50,7 @@ def add_parser(subparsers) -> None:
                    help="member-adding rounds, >= 1 (default 50)")
     p.add_argument("--full", action="store_true", help="solve over the full candidate set (no member adding)")
     p.add_argument("--solver", choices=("HIGHS", "CLARABEL"), default="HIGHS", help="LP solver (default HIGHS)")
-    p.add_argument("--plot", metavar="FILE", default=None, help="draw the mechanism to FILE (png, pdf, svg)")
+    add_figure_args(p, "the mechanism's figure (layout.FORMAT)")
     p.set_defaults(func=run)
     return p
 
@@ -86,9 +85,11 @@ def run(args) -> dict:
         log.info("layout: infeasible: %s", exc)
         return {"outcome": "infeasible", "reason": str(exc), "stress_ratio": None, "dissipation": None,
                 "bands": [], "scene": scene.to_dict(), "nodes": list(nodes)}
-    out = {"outcome": "ok", **result.to_dict()}
-    if getattr(args, "plot", None):
-        out["plot"] = plot_layout(result, scene, args.plot)
+    out = {"outcome": "ok", **result.to_dict(), "scene": scene.to_dict()}
+    if getattr(args, "out", None):
+        from sbopt.plot import plot_layout
+
+        out["figures"] = [write_figure(plot_layout(result, scene), args, "layout")]
     return out
 
 
@@ -105,38 +106,3 @@ def estimate_memory(nodes: tuple[int, int], full: bool) -> float:
 
     n = Grid.from_box(1.0, 1.0, nodes[0], nodes[1]).n_candidates()
     return 200e6 + n * (4000.0 if full else 400.0)
-
-
-def plot_layout(result: LayoutResult, scene: Scene, path: str) -> str:
-    """Draw the mechanism (bands with width ~ |slip|, wall slip in red) to ``path``; never shown."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    W, H = scene.box.width, scene.box.height
-    fig, ax = plt.subplots(figsize=(5.0, 5.0 * max(0.3, min(3.0, H / W))))
-    ax.plot([0, W, W, 0, 0], [0, 0, H, H, 0], color="black", lw=1.5)
-    nx, ny = result.nodes
-    if nx * ny <= 2500:
-        gx, gy = np.meshgrid(np.linspace(0, W, nx), np.linspace(0, H, ny))
-        ax.plot(gx.ravel(), gy.ravel(), ".", color="0.8", ms=2)
-    smax = max([abs(b.slip) for b in result.bands] + [1e-300])
-    for b in result.bands:
-        ax.plot([b.start[0], b.end[0]], [b.start[1], b.end[1]], color="tab:blue",
-                lw=0.5 + 3.0 * abs(b.slip) / smax, solid_capstyle="round")
-    for w in result.wall_slips:
-        ax.plot([w.start[0], w.end[0]], [w.start[1], w.end[1]], color="tab:red", lw=3, alpha=0.5)
-    ax.set_aspect("equal")
-    ax.set_xlim(-0.03 * W, 1.03 * W)
-    ax.set_ylim(-0.03 * H, 1.03 * H)
-    ax.set_title(f"layout {nx}x{ny}: s = {result.stress_ratio:.6f}, mu = {scene.mu:g}, mu_w = {scene.wall_friction:g}",
-                 fontsize=9)
-    try:
-        fig.savefig(path, dpi=120, bbox_inches="tight")
-    except (OSError, ValueError) as exc:
-        raise InputError(f"--plot: cannot write {path!r}: {exc}") from None
-    finally:
-        plt.close(fig)
-    return str(path)

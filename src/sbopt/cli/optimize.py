@@ -20,7 +20,7 @@ import logging
 import math
 
 from sbopt.cli.evaluate import guard_configuration, guard_layout, load_layout
-from sbopt.cli.validate import integer
+from sbopt.cli.validate import add_figure_args, integer, output_dir, write_figure
 from sbopt.errors import InputError, NumericalError
 from sbopt.tolerances import DEFAULT as TOLERANCES
 
@@ -40,6 +40,7 @@ def add_parser(sub):
     o.add_argument("--symmetry", choices=["auto", "require", "off"], default="auto",
                    help="a symmetric start is solved on the fixed points of its symmetries, then checked from a "
                         "perturbed start (auto, default); without the check (require); never reduced (off)")
+    add_figure_args(o, "the optimised layout's figure (optimized.FORMAT)")
     o.set_defaults(func=run)
     return o
 
@@ -93,6 +94,8 @@ def run(args) -> dict:
     from sbopt.nlp import FamilySolver
 
     scene, bands = load_layout(args.file, wall_vertices=True)
+    if args.out:
+        output_dir(args.out)
     pts, free = start_bands(bands, scene.box, CORNER_MARGIN)
     guard_layout(pts, "optimize")
     guard_configuration(Configuration.from_bands(scene.box, pts), "optimize")  # invalid start layout: exit 2
@@ -127,4 +130,9 @@ def run(args) -> dict:
                              "at": float(final[b][i][0] if w in ("bottom", "top") else final[b][i][1])}
                             for b, i, w in free]
     out["solver"] = solver
+    if args.out and res.configuration is not None:
+        from sbopt.plot import plot_configuration
+
+        out["figures"] = [write_figure(plot_configuration(res.configuration, scene, evaluation=res.check,
+                                                          title="optimised"), args, "optimized")]
     return out

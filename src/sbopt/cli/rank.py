@@ -39,4 +39,8 @@ def run(args) -> dict:
     r = rank(scene_from_args(args), max_cells=args.max_cells, max_reflections=args.max_reflections,
              progress=progress_enabled(args))
     out = r.to_dict(top=args.top)
+    if args.top is not None:  # members point only at configurations that are printed
+        for c in out["classes"]:
+            c["members_total"] = len(c["members"])
+            c["members"] = [m for m in c["members"] if m < args.top]
     return {"outcome": "ok" if r.configurations else "not realizable", **out}

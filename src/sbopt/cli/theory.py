@@ -5,7 +5,7 @@ Examples
 >>> from sbopt.cli import main
 >>> main(["theory", "--mu", "0"])  # doctest: +ELLIPSIS
 {
-  "mu": 0.0,
+  "outcome": "ok",
   ...
 0
 """
@@ -35,6 +35,7 @@ def run(args) -> dict:
         raise InputError("theory: give exactly one of --mu or --stress-ratio")
     mu = args.mu if args.mu is not None else theory.mu_from_stress_ratio(args.stress_ratio)
     return {
+        "outcome": "ok",
         "mu": float(mu),
         "phi_deg": math.degrees(theory.phi(mu)),
         "alpha_mc_deg": math.degrees(theory.alpha_mc(mu)),

@@ -31,7 +31,7 @@ from sbopt.box import WALLS
 from sbopt.errors import InputError
 
 __all__ = ["number", "integer", "positive_number", "finite_value", "read_json", "input_file", "output_dir",
-           "check_bands", "MAX_JSON_BYTES", "MAX_JSON_DEPTH"]
+           "check_bands", "progress_enabled", "add_figure_args", "write_figure", "MAX_JSON_BYTES", "MAX_JSON_DEPTH"]
 
 #: The largest JSON input read (a layout of 10^5 band vertices is about 4 MB).
 MAX_JSON_BYTES = 64 * 2**20
@@ -249,3 +249,22 @@ def check_bands(bands: Any, what: str = "bands", wall_vertices: bool = False) ->
 def progress_enabled(args) -> bool:
     """A progress bar only on a terminal, and never with ``--no-progress``."""
     return not getattr(args, "no_progress", False) and sys.stderr.isatty()
+
+
+def add_figure_args(p, what: str = "the figures") -> None:
+    """``--out DIR`` and ``--format png|pdf|svg``, the same on every command that draws."""
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help=f"write {what} into DIR (default: no figures; nothing is written unless asked)")
+    p.add_argument("--format", dest="figure_format", choices=("png", "pdf", "svg"), default="png",
+                   help="file format of the figures (default png)")
+
+
+def write_figure(fig, args, stem: str) -> str:
+    """Save ``fig`` as ``<--out>/<stem>.<--format>`` and return the path (as text)."""
+    out = output_dir(args.out)
+    path = out / f"{stem}.{args.figure_format}"
+    try:
+        fig.savefig(path, dpi=120)
+    except (OSError, ValueError) as exc:
+        raise InputError(f"--out {args.out}: cannot write {path.name} ({exc})") from None
+    return str(path)

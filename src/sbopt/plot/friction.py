@@ -1,12 +1,10 @@
-"""The frictional-wall figure: stress ratio against the angle of the diagonal (matplotlib, Agg).
+"""The frictional-wall figure: stress ratio against the angle of the diagonal.
 
 Examples
 --------
->>> import tempfile, os
->>> with tempfile.TemporaryDirectory() as d:
-...     path = frictional_curve_figure(os.path.join(d, "f.png"), 0.226, 0.12, n=12)
-...     os.path.getsize(path) > 0
-True
+>>> fig = plot_frictional_curve(0.226, 0.12, n=12)
+>>> fig.axes[0].get_xlabel()
+'angle of the diagonal beta (degrees)'
 """
 
 from __future__ import annotations
@@ -18,37 +16,19 @@ from typing import Sequence
 import numpy as np
 
 from sbopt import theory
-from sbopt.friction.incomplete_x import IncompleteXSolver, joining_aspect, locking_aspect
+from sbopt.friction.curves import frictional_curves
+from sbopt.plot._base import new_axes, save
 
-__all__ = ["frictional_curves", "frictional_curve_figure"]
-
-
-def frictional_curves(mu: float, mu_w: float, aspect_range=(0.3, 3.0), n: int = 60) -> dict:
-    """The X curve and the incomplete-X curve (CasADi sweep) on a grid of aspect ratios.
-
-    Returns ``{"x": [(aspect, s)], "incomplete_x": [(aspect, s, alpha2)], "joining_aspect", "locking_aspect"}``.
-    The X is taken where it is realizable (``tan(beta) > mu``), the incomplete X on
-    ``(locking aspect, tan(alpha_MC))``.
-    """
-    lo, hi = aspect_range
-    grid = np.geomspace(lo, hi, n)
-    xs = [(float(t), float(theory.x_stress_ratio(t, mu))) for t in grid if t > mu * 1.02]
-    t_max = math.tan(theory.alpha_mc(mu))
-    t_lock = locking_aspect(mu, mu_w)
-    ts = [t for t in grid if t_lock * 1.02 < t < t_max]
-    inc = [(r.aspect, r.stress_ratio, r.alpha2) for r in IncompleteXSolver().sweep(ts, mu, mu_w)]
-    return {"x": xs, "incomplete_x": inc, "joining_aspect": joining_aspect(mu, mu_w), "locking_aspect": t_lock}
+__all__ = ["plot_frictional_curve", "frictional_curve_figure", "frictional_curves"]
 
 
-def frictional_curve_figure(path, mu: float, mu_w: float, best: Sequence[tuple] | None = None,
-                            data=None, aspect_range=(0.3, 3.0), n: int = 60, curves: dict | None = None,
-                            data_label: str = "data") -> Path:
-    """Write the figure ``s`` against ``beta`` (degrees) to ``path``; never shown.
+def plot_frictional_curve(mu: float, mu_w: float, best: Sequence[tuple] | None = None,
+                          data=None, aspect_range=(0.3, 3.0), n: int = 60, curves: dict | None = None,
+                          data_label: str = "data", ax=None):
+    """The figure ``s`` against ``beta`` (degrees); returns the Figure.
 
     Parameters
     ----------
-    path : str or Path
-        Output file (format from the suffix).
     mu, mu_w : float
         Bulk and wall friction.
     best : list of (aspect, s, label), optional
@@ -60,13 +40,8 @@ def frictional_curve_figure(path, mu: float, mu_w: float, best: Sequence[tuple] 
     data_label : str
         Legend label of ``data`` (say "synthetic" when it is).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     c = curves or frictional_curves(mu, mu_w, aspect_range, n)
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, ax = new_axes(ax, (6.4, 4.4))
     deg = lambda t: np.degrees(np.arctan(np.asarray(t, float)))  # noqa: E731
     xt, xsr = zip(*c["x"])
     ax.plot(deg(xt), xsr, "k-", label=f"X (mu = {mu:g})")
@@ -90,9 +65,11 @@ def frictional_curve_figure(path, mu: float, mu_w: float, best: Sequence[tuple] 
     ax.set_ylim(1.0, top)
     ax.legend(fontsize=8)
     ax.set_title("Frictional walls: stress ratio of the X and the incomplete X", fontsize=10)
-    fig.tight_layout()
+    return fig
+
+
+def frictional_curve_figure(path, mu: float, mu_w: float, **kw) -> Path:
+    """:func:`plot_frictional_curve` written to ``path`` (format from the suffix)."""
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=120)
-    plt.close(fig)
-    return out
+    return save(plot_frictional_curve(mu, mu_w, **kw), out)

@@ -1,0 +1,84 @@
+"""``--summary``: a short aligned table instead of the JSON, built from the JSON result.
+
+The tables are made from the same dictionary the JSON would print, so the two never
+disagree. Numbers are printed with 6 significant digits.
+
+Examples
+--------
+>>> print(table([["a", 1.0], ["bb", 2.5e-9]], ["name", "value"]), end="")
+name  value
+----  -------
+a     1
+bb    2.5e-09
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+__all__ = ["table", "fmt", "SUMMARIES", "add_summary_arg"]
+
+
+def fmt(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def table(rows: Sequence[Sequence[Any]], headers: Sequence[str]) -> str:
+    """Columns aligned on the left, a rule under the header."""
+    cells = [[fmt(c) for c in r] for r in rows]
+    widths = [max([len(h)] + [len(r[i]) for r in cells]) for i, h in enumerate(headers)]
+    line = lambda r: "  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip()  # noqa: E731
+    return "\n".join([line(headers), line(["-" * w for w in widths])] + [line(r) for r in cells]) + "\n"
+
+
+def _pairs(d: dict, keys) -> str:
+    return table([[k, d.get(k)] for k in keys if k in d], ["quantity", "value"])
+
+
+def evaluate(d: dict) -> str:
+    head = _pairs(d, ["outcome", "admissible", "realizable", "dissipation", "stress_ratio", "stress_ratio_energy",
+                      "kinematic_dof", "mechanisms_examined"])
+    segs = [[s["index"], s["angle_deg"], s["length"], s.get("slip"), s.get("normal_force")] for s in d.get("segments", [])]
+    return head + "\n" + table(segs, ["segment", "angle_deg", "length", "slip", "normal_force"])
+
+
+def rank(d: dict) -> str:
+    rows = [[k, c["class"], c["dissipation"], c["stress_ratio"], c["label"][:60]]
+            for k, c in enumerate(d.get("configurations", []))]
+    opt = d.get("optimum", {})
+    head = table([["outcome", d.get("outcome")], ["unique", opt.get("unique")], ["margin", opt.get("margin")],
+                  ["failed", d.get("failed")]], ["quantity", "value"])
+    return head + "\n" + table(rows, ["rank", "class", "e", "s", "layout"])
+
+
+def catalogue(d: dict) -> str:
+    rows = [[o["aspect"], o["mu"], o["wall_friction"], ", ".join(o["optimum"].get("labels", [])[:1])[:50] or "-",
+             o["optimum"].get("unique"), o["optimum"].get("margin")] for o in d.get("optima", [])]
+    return table(rows, ["aspect", "mu", "mu_w", "best layout", "unique", "margin"])
+
+
+def fit(d: dict) -> str:
+    rows = [[k, v["value"], v["stderr"]] for k, v in d["params"].items()]
+    out = table(rows, ["param", "value", "stderr"]) + "\n"
+    out += _pairs(d, ["model", "n_points", "dof", "residual_kind", "residual", "chi2", "reduced_chi2", "p_value"])
+    for w in d.get("warnings", []):
+        out += f"warning: {w}\n"
+    return out
+
+
+def detect(d: dict) -> str:
+    return _pairs(d, ["outcome", "angle_deg", "angle_err_deg", "width", "n_points"])
+
+
+#: The commands with ``--summary``.
+SUMMARIES = {"evaluate": evaluate, "rank": rank, "catalogue": catalogue, "fit": fit, "detect": detect}
+
+
+def add_summary_arg(p) -> None:
+    p.add_argument("--summary", action="store_true", help="print a short aligned table instead of the JSON")
