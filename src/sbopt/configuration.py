@@ -146,6 +146,16 @@ class Configuration:
     node_origin: tuple = ()
     input_segments: tuple = ()
 
+    def __repr__(self) -> str:
+        from sbopt.reprs import configuration_repr
+
+        return configuration_repr(self)
+
+    def _repr_svg_(self) -> str:
+        from sbopt.reprs import configuration_svg
+
+        return configuration_svg(self)
+
     # -- construction ---------------------------------------------------------------
     @classmethod
     def from_bands(cls, box: Box, bands: Sequence[Sequence[Sequence[float]]], tol: float = DEFAULT_TOL) -> "Configuration":
