@@ -114,6 +114,22 @@ class Ranking:
                 "classes": [c.to_dict() for c in self.classes if top is None or min(c.members) < top],
                 "optimum": self.optimum, "failed": self.failed}
 
+    def to_frame(self):
+        """The configurations as a pandas DataFrame (:func:`sbopt.frames.ranking_frame`)."""
+        from sbopt.frames import ranking_frame
+
+        return ranking_frame(self)
+
+    def __repr__(self) -> str:
+        from sbopt.reprs import ranking_repr
+
+        return ranking_repr(self)
+
+    def _repr_html_(self) -> str:
+        from sbopt.reprs import ranking_html
+
+        return ranking_html(self)
+
     @classmethod
     def from_dict(cls, d) -> "Ranking":
         return cls(Scene.from_dict(d["scene"]), tuple(RankedConfiguration.from_dict(c) for c in d["configurations"]),
