@@ -45,6 +45,17 @@ class Catalogue:
     def to_dict(self) -> dict[str, Any]:
         return {"schema": SCHEMA, "settings": self.settings, "rankings": [r.to_dict() for r in self.rankings]}
 
+    def to_frame(self):
+        """One row per (scene, configuration) as a pandas DataFrame (:func:`sbopt.frames.catalogue_frame`)."""
+        from sbopt.frames import catalogue_frame
+
+        return catalogue_frame(self)
+
+    def __repr__(self) -> str:
+        from sbopt.reprs import catalogue_repr
+
+        return catalogue_repr(self)
+
     @classmethod
     def from_dict(cls, d) -> "Catalogue":
         if d.get("schema") != SCHEMA:
