@@ -73,6 +73,11 @@ class Evaluation:
     contact_signs: tuple[int, ...] | None = field(default=None, repr=False)
     force_layout: object = field(default=None, repr=False, compare=False)
 
+    def __repr__(self) -> str:
+        from sbopt.reprs import evaluation_repr
+
+        return evaluation_repr(self)
+
     def to_dict(self, config: Configuration | None = None) -> dict[str, Any]:
         """JSON-ready summary; with ``config``, per-domain and per-segment details."""
         def num(x):
