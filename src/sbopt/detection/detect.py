@@ -50,6 +50,12 @@ class DetectionResult:
     band: BandWidth | None
     jackknife_err_deg: float
 
+    def to_frame(self):
+        """The result as a one-row pandas DataFrame (:func:`sbopt.frames.detection_frame`)."""
+        from sbopt.frames import detection_frame
+
+        return detection_frame(self)
+
     def to_json(self) -> dict:
         return {
             "angle_deg": round(self.angle_deg, 4),
