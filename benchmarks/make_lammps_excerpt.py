@@ -2,19 +2,20 @@
 
 The excerpt keeps the dump's own text lines (same columns, same number format) of
 the atoms whose centre lies in ``x < 30, y < 30`` in the first kept frame, and
-fixes ``NUMBER OF ATOMS``. Run from the worktree root::
+fixes ``NUMBER OF ATOMS``. Run from the repository root with the run's dump (not part of
+the repository)::
 
-    python benchmarks/make_lammps_excerpt.py
+    python benchmarks/make_lammps_excerpt.py PATH/TO/dump.biax.txt
 """
 
+import sys
 from pathlib import Path
 
-SRC = Path(__file__).resolve().parents[2] / "shared/data/lammps-biaxial/dump.biax.txt"
 DST = Path(__file__).resolve().parents[1] / "tests/data/lammps_excerpt.dump"
 KEEP = {450000, 460000, 470000}
 
 
-def main(src=SRC, dst=DST):
+def main(src, dst=DST):
     lines = Path(src).read_text().splitlines()
     out, i, ids = [], 0, None
     while i < len(lines):
@@ -36,4 +37,6 @@ def main(src=SRC, dst=DST):
 
 
 if __name__ == "__main__":
-    main()
+    if len(sys.argv) != 2:
+        raise SystemExit("usage: python benchmarks/make_lammps_excerpt.py PATH/TO/dump.biax.txt")
+    main(sys.argv[1])

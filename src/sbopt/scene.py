@@ -1,6 +1,6 @@
 """The biaxial scene: box, material, walls and loading.
 
-Frozen, validated dataclasses. Conventions (``shared/docs/model-conventions.md``):
+Frozen, validated dataclasses. Conventions (``docs/model-conventions.md``):
 the box is ``[0, Lx] x [0, Ly]``; the compressing walls (bottom, top) move
 inward with ``u_y = Ly |eps_yy| / 2``; the confining walls (left, right) move
 outward with ``u_x = Lx |eps_yy| / 2`` and press with ``sigma_xx``.

@@ -21,7 +21,7 @@ The LAMMPS reader accepts any ``dump custom`` column order; it needs ``x y`` (or
 ``xu yu``, or scaled ``xs ys``) and ``vx vy``, and uses ``radius`` (or
 ``diameter``), ``mass`` and ``id`` when present (atoms are sorted by ``id``).
 ``ITEM: BOX BOUNDS`` is kept in each frame as ``dump_box``; note that it is the
-simulation box, which need not be the walls (in ``shared/data/lammps-biaxial``
+simulation box, which need not be the walls (in the LAMMPS run of ``docs/lammps-report.md``
 it is not): the coarse-graining box comes from the walls or the particles.
 
 Examples
