@@ -4,9 +4,10 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+from derivations import diagonal_with_wall_friction
 from layouts import cell, diagonal, lattice, x_pattern
 from sbopt import theory
 from sbopt.configuration import Configuration
@@ -58,8 +59,7 @@ def test_lattice_matches_e_d_of_lattice_angle(q, r, mu, a, data):
     t = data.draw(_realizable_aspect(mu * r / q, lo=1.1, hi=5.0))
     sc = Scene.from_aspect(t, mu=mu)
     alpha = math.atan(q / r * t)
-    if alpha > math.radians(88):
-        return
+    assume(alpha <= math.radians(88))
     ev = run(sc, lattice(sc.box.width, sc.box.height, q, r, a))
     assert ev.admissible and ev.realizable
     assert ev.dissipation == pytest.approx(theory.diagonal_dissipation(alpha, mu), rel=1e-8, abs=1e-12)
@@ -99,29 +99,11 @@ def test_x_frictionless_walls_is_degenerate_in_its_free_mode():
     assert ev.stress_ratio == pytest.approx(theory.x_stress_ratio(1.3, 0.3), rel=1e-9)
 
 
-def _diagonal_with_wall_friction(t, mu, mw, sxx=1.0, eps=1.0):
-    """Derivation (this test): lower-right triangle of the rising diagonal, velocity (u_x, u_y).
-
-    Forces on it: right wall (-sxx Ly, -mw sxx Ly) [it slides up along the wall];
-    bottom wall (-mw Nb, Nb) [it slides right]; band N (sin b - mu cos b, -(cos b + mu sin b)).
-    x: -sxx Ly - mw Nb + N (sin b - mu cos b) = 0;  y: -mw sxx Ly + Nb - N (cos b + mu sin b) = 0.
-    The upper-left triangle is its half-turn image. Edot = mu N dv + 2 mw (Nb u_x + sxx Ly u_y).
-    """
-    Lx, Ly = 1.0, t
-    b = math.atan(t)
-    A = np.array([[math.sin(b) - mu * math.cos(b), -mw], [-(math.cos(b) + mu * math.sin(b)), 1.0]])
-    N, Nb = np.linalg.solve(A, [sxx * Ly, mw * sxx * Ly])
-    ux, uy = Lx * eps / 2, Ly * eps / 2
-    dv = 2 * math.hypot(ux, uy)
-    edot = mu * N * dv + 2 * mw * (Nb * ux + sxx * Ly * uy)
-    return edot / (eps * sxx * Lx * Ly), Nb / (Lx * sxx)
-
-
 @pytest.mark.parametrize("t, mu, mw", [(1.0, 0.226, 0.12), (1.7, 0.5, 0.3), (0.8, 0.1, 0.05)])
 def test_diagonal_with_wall_friction(t, mu, mw):
     sc = Scene.from_aspect(t, mu=mu, wall_friction=mw)
     ev = run(sc, diagonal(1.0, t))
-    e, s = _diagonal_with_wall_friction(t, mu, mw)
+    e, s = diagonal_with_wall_friction(t, mu, mw)
     assert ev.dissipation == pytest.approx(e, rel=1e-9)
     assert ev.stress_ratio == pytest.approx(s, rel=1e-9)
     assert ev.stress_ratio_energy == pytest.approx(s, rel=1e-9)
@@ -159,10 +141,12 @@ def test_scaling_invariance():
 
 def test_results_have_no_nan_and_nonnegative_forces():
     sc = Scene.from_aspect(1.1, mu=0.4, wall_friction=0.2)
-    ev = run(sc, lattice(1.0, 1.1, 3, 2, 0.25))
-    if ev.realizable:
-        assert np.all(np.isfinite(ev.segment_force)) and ev.segment_force.min() >= 0
-        assert ev.contact_normal_force.min() >= 0
+    ev = run(sc, lattice(1.0, 1.1, 2, 1, 0.25))
+    # a 2x1 lattice that the frictional walls let slide (the 3x2 lattice here is not realizable, and
+    # the old form of this test, 'if ev.realizable', asserted nothing)
+    assert ev.realizable
+    assert np.all(np.isfinite(ev.segment_force)) and ev.segment_force.min() >= 0
+    assert ev.contact_normal_force.min() >= 0
 
 
 def _zigzag_pair(Lx, Ly, t1, t2):

@@ -75,7 +75,7 @@ def test_rank_skips_only_the_checks_of_failed_nlps():
     """The ranking's solvers skip the evaluator at theta* where the NLP failed (the ranking drops those
     results unread). SECOND METHOD: the same ranking with solvers that run every check gives the same
     JSON (times aside); a failed result has no check and says why, a successful one is checked."""
-    from test_hard_cases import _strip_times as strip
+    from derivations import strip_times as strip
 
     from sbopt import ranking
     from sbopt.nlp import FamilySolver

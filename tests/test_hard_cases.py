@@ -19,6 +19,7 @@ import math
 import numpy as np
 import pytest
 
+from derivations import strip_times
 from layouts import cell, diagonal, lattice
 from sbopt import theory
 from sbopt.configuration import Configuration
@@ -269,14 +270,6 @@ def test_scene_where_no_family_is_realizable():
 
 
 # --------------------------------------------------------------------------- reproducibility
-def _strip_times(d):
-    if isinstance(d, dict):
-        return {k: _strip_times(v) for k, v in d.items() if k != "time_s"}
-    if isinstance(d, list):
-        return [_strip_times(v) for v in d]
-    return d
-
-
 def test_repeated_runs_with_the_same_seed_are_identical():
     from sbopt import ranking
 
@@ -289,7 +282,7 @@ def test_repeated_runs_with_the_same_seed_are_identical():
     r1 = rank(sc, max_cells=2, max_reflections=1, progress=False).to_dict()
     ranking._SOLVERS.clear()
     r2 = rank(sc, max_cells=2, max_reflections=1, progress=False).to_dict()
-    assert _strip_times(r1) == _strip_times(r2)
+    assert strip_times(r1) == strip_times(r2)
     l1 = layout_search(sc, (9, 9))
     l2 = layout_search(sc, (9, 9))
     assert l1.stress_ratio == l2.stress_ratio and l1.bands == l2.bands

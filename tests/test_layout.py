@@ -1,8 +1,9 @@
 """The global layout LP against the paper's closed forms, derivations written here,
 brute force, LP duality and a second method (full set vs member adding, HiGHS vs Clarabel).
 
-Sources: "Minimal dissipation theory and shear bands in biaxial tests" (the paper,
-``shared/seeds/000_55a76ac07f3819f5.txt``), via :mod:`sbopt.theory`; the lower bound
+Sources: Stegmann, Török, Brendel and Wolf, "Minimal dissipation theory and shear bands in
+biaxial tests", Granular Matter (the paper; conventions in ``docs/model-conventions.md``), via
+:mod:`sbopt.theory`; the lower bound
 ``s >= s_min`` by the virtual-work argument of ``docs/layout-lp.md`` (section 4).
 """
 
@@ -268,13 +269,14 @@ def cli(argv):
 
 def test_command_json_and_plot(tmp_path):
     out = cli(["--aspect", "0.5", "--mu", "0.3", "--wall-friction", "0.12", "--nodes", "5", "3",
-               "--plot", str(tmp_path / "m.png")])
+               "--out", str(tmp_path)])
     json.dumps(out, allow_nan=False)
     assert set(out) >= {"stress_ratio", "dissipation", "bands", "lp"}
     assert set(out["lp"]) >= {"candidates", "rounds", "solver", "time_s"}
     assert all(set(b) >= {"from", "to", "slip", "angle_deg"} for b in out["bands"])
     assert close(out["dissipation"], out["stress_ratio"] - 1.0)  # conventions: s = 1 + e
-    assert (tmp_path / "m.png").read_bytes()[:4] == b"\x89PNG"
+    assert out["figures"] == [str(tmp_path / "layout.png")]
+    assert (tmp_path / "layout.png").read_bytes()[:4] == b"\x89PNG"
     full = cli(["--aspect", "0.5", "--mu", "0.3", "--wall-friction", "0.12", "--nodes", "5", "3", "--full"])
     assert close(full["stress_ratio"], out["stress_ratio"], 1e-8)
 
@@ -309,23 +311,24 @@ def test_member_adding_lengthens_an_undrivable_start_set():
     json.dumps(ma.to_dict(), allow_nan=False)
 
 
-def test_lp_mechanism_polished_by_the_nlp():
+@pytest.mark.parametrize("t", [1.4, pytest.param(0.9, marks=pytest.mark.xfail(
+    strict=True, reason="known discrepancy (issue 16 hygiene, reported): the 5x5 LP mechanism at tan(beta) = 0.9, "
+                        "converted to a layout, is not realizable for the evaluator (no balanced forces inside the "
+                        "friction cones) although the LP drives it at s = 1.8219"))])
+def test_lp_mechanism_polished_by_the_nlp(t):
     # issue 6: the LP's active bands are a start for the NLP, which moves the wall vertices off
-    # the grid. Checks: the polished layout is realizable (evaluator), never below the paper's
-    # bound s_min(mu), and not worse than the LP layout where the evaluator realizes that one.
-    import math as _m
-
+    # the grid. Checks: the LP layout is realizable (evaluator), the polished one too, never below
+    # the paper's bound s_min(mu), and not worse than the LP layout.
     from sbopt.evaluate import evaluate as _evaluate
     from sbopt.layout.convert import layout_to_configuration
     from sbopt.layout.polish import polish
 
     mu = 0.3
-    for t in (0.9, 1.4):
-        sc = Scene.from_aspect(t, mu)
-        r = layout_search(sc, nodes=(5, 5))
-        ev = _evaluate(sc, layout_to_configuration(r, sc.box))
-        p = polish(r, sc)
-        assert p.success and p.check is not None and p.check.realizable
-        assert p.stress_ratio >= theory.stress_ratio_min(mu) - 1e-12
-        if ev.realizable:
-            assert p.stress_ratio <= ev.stress_ratio + 1e-9
+    sc = Scene.from_aspect(t, mu)
+    r = layout_search(sc, nodes=(5, 5))
+    ev = _evaluate(sc, layout_to_configuration(r, sc.box))
+    assert ev.realizable  # the LP's mechanism, converted, is a realizable layout
+    p = polish(r, sc)
+    assert p.success and p.check is not None and p.check.realizable
+    assert p.stress_ratio >= theory.stress_ratio_min(mu) - 1e-12
+    assert p.stress_ratio <= ev.stress_ratio + 1e-9

@@ -124,11 +124,11 @@ def test_vertices_running_into_corners_are_reported_and_handed_on():
     # hard case: the closed path bottom-right-left-top with frictional walls lowers its
     # dissipation by pushing its vertices into the corners, where its two bands merge into the
     # falling diagonal. The result must say so, and hand on the diagonal, whose e is the
-    # derivation of test_evaluate._diagonal_with_wall_friction (mirror image: same value).
-    from test_evaluate import _diagonal_with_wall_friction
+    # derivation in tests/derivations.py (mirror image: same value).
+    from derivations import diagonal_with_wall_friction
 
     sc = Scene.from_aspect(1.4, mu=0.3, wall_friction=0.2)
-    e_diag, _ = _diagonal_with_wall_friction(1.4, 0.3, 0.2)
+    e_diag, _ = diagonal_with_wall_friction(1.4, 0.3, 0.2)
     fam = path_family(("bottom", "right", "left", "top"))
     # from the default start (not realizable: the NLP starts from zero forces) IPOPT's path depends
     # on perturbations of 1e-10; whatever it gives must not be a silent wrong success
@@ -151,8 +151,8 @@ def test_mirrored_family_and_multistart_are_reproducible():
     r1 = FamilySolver(fam).solve(sc, multistart=2, seed=7)
     r2 = FamilySolver(fam).solve(sc, multistart=2, seed=7)
     assert r1.dissipation == r2.dissipation and np.array_equal(r1.theta, r2.theta)
-    if r1.check is not None and r1.check.realizable:
-        _check_against_evaluator(r1, sc)
+    assert r1.check is not None and r1.check.realizable
+    _check_against_evaluator(r1, sc)
 
 
 @pytest.mark.parametrize("t", [0.05, 0.2, 5.0, 20.0])

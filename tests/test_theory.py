@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from sbopt import theory
@@ -34,8 +34,7 @@ def test_mu_from_stress_ratio_inverts(mu):
 @given(st.floats(0.0, 2.0), st.floats(0.01, 1.55))
 def test_two_forms_of_e_d_agree(mu, alpha):
     # paper Eq. (dissiprate): mu/(cos a sin a (1 - mu cot a)) = mu (tan^2 a + 1)/(tan a - mu)
-    if alpha <= math.atan(mu) + 1e-6:
-        return
+    assume(alpha > math.atan(mu) + 1e-6)
     t = math.tan(alpha)
     assert theory.diagonal_dissipation(alpha, mu) == pytest.approx(mu * (t * t + 1) / (t - mu), rel=1e-10)
 

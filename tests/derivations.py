@@ -1,0 +1,34 @@
+"""Derivations and helpers shared by several test modules (so that test modules never import each other)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def diagonal_with_wall_friction(t, mu, mw, sxx=1.0, eps=1.0):
+    """Derivation (this test): lower-right triangle of the rising diagonal, velocity (u_x, u_y).
+
+    Forces on it: right wall (-sxx Ly, -mw sxx Ly) [it slides up along the wall];
+    bottom wall (-mw Nb, Nb) [it slides right]; band N (sin b - mu cos b, -(cos b + mu sin b)).
+    x: -sxx Ly - mw Nb + N (sin b - mu cos b) = 0;  y: -mw sxx Ly + Nb - N (cos b + mu sin b) = 0.
+    The upper-left triangle is its half-turn image. Edot = mu N dv + 2 mw (Nb u_x + sxx Ly u_y).
+    """
+    Lx, Ly = 1.0, t
+    b = math.atan(t)
+    A = np.array([[math.sin(b) - mu * math.cos(b), -mw], [-(math.cos(b) + mu * math.sin(b)), 1.0]])
+    N, Nb = np.linalg.solve(A, [sxx * Ly, mw * sxx * Ly])
+    ux, uy = Lx * eps / 2, Ly * eps / 2
+    dv = 2 * math.hypot(ux, uy)
+    edot = mu * N * dv + 2 * mw * (Nb * ux + sxx * Ly * uy)
+    return edot / (eps * sxx * Lx * Ly), Nb / (Lx * sxx)
+
+
+def strip_times(d):
+    """A JSON-like structure without its ``time_s`` entries (timings differ between identical runs)."""
+    if isinstance(d, dict):
+        return {k: strip_times(v) for k, v in d.items() if k != "time_s"}
+    if isinstance(d, list):
+        return [strip_times(v) for v in d]
+    return d
