@@ -59,12 +59,16 @@ def _scene(s) -> str:
     return f"tan(beta)={s.box.aspect:.4g}, mu={s.mu:.4g}, mu_w={s.wall_friction:.4g}"
 
 
+def _failed(r) -> int:
+    return sum(1 for o in getattr(r, "outcomes", ()) if o.get("verdict") == "solver_failed")
+
+
 def ranking_repr(r) -> str:
     if not r.configurations:
-        return f"Ranking({_scene(r.scene)}: no realizable configuration, {r.failed} failed)"
+        return f"Ranking({_scene(r.scene)}: no realizable configuration, {_failed(r)} failed in the solver)"
     c = r.configurations[0]
     return (f"Ranking({_scene(r.scene)}: {len(r.configurations)} configurations, {len(r.classes)} classes, "
-            f"{r.failed} failed; best s={_n(c.stress_ratio)} {c.label!r}, unique={r.optimum.get('unique')})")
+            f"{_failed(r)} failed; best s={_n(c.stress_ratio)} {c.label!r}, unique={r.optimum.get('unique')})")
 
 
 def ranking_html(r, top: int = 10) -> str:

@@ -52,8 +52,9 @@ def rank(d: dict) -> str:
     rows = [[k, c["class"], c["dissipation"], c["stress_ratio"], c["label"][:60]]
             for k, c in enumerate(d.get("configurations", []))]
     opt = d.get("optimum", {})
-    head = table([["outcome", d.get("outcome")], ["unique", opt.get("unique")], ["margin", opt.get("margin")],
-                  ["failed", d.get("failed")]], ["quantity", "value"])
+    counts = d.get("outcomes", {})
+    head = table([["outcome", d.get("outcome")], ["unique", opt.get("unique")], ["margin", opt.get("margin")]]
+                 + [[f"families {k}", v] for k, v in counts.items()], ["quantity", "value"])
     return head + "\n" + table(rows, ["rank", "class", "e", "s", "layout"])
 
 
