@@ -55,6 +55,7 @@ def _same(ev1, ev2):
             assert v == w, k
 
 
+@pytest.mark.slow
 def test_evaluator_fast_path_equals_full_path_on_lattices_with_gcd_above_one(monkeypatch):
     """Lattices with g = gcd(q, r) > 1 have g - 1 free modes and many slip-sign patterns; the evaluator
     computes the rank of the balance and the least violation only for what it reports. SECOND METHOD:

@@ -272,17 +272,17 @@ def test_scene_where_no_family_is_realizable():
 
 
 # --------------------------------------------------------------------------- reproducibility
-def test_repeated_runs_with_the_same_seed_are_identical():
-    from sbopt import ranking
+def test_repeated_runs_with_the_same_seed_are_identical(monkeypatch):
+    from sbopt.search import run as search_run
 
     sc = Scene.from_aspect(0.8, mu=0.25, wall_friction=0.1)
     fam = lattice_family(3, 2)
     a = FamilySolver(fam).solve(sc, multistart=3, seed=5)
     b = FamilySolver(fam).solve(sc, multistart=3, seed=5)
     assert np.array_equal(a.x, b.x) and a.dissipation == b.dissipation
-    ranking._SOLVERS.clear()
+    monkeypatch.setattr(search_run, "_SOLVERS", {})  # fresh solvers: nothing compiled is reused
     r1 = rank(sc, max_cells=2, max_reflections=1, progress=False).to_dict()
-    ranking._SOLVERS.clear()
+    monkeypatch.setattr(search_run, "_SOLVERS", {})  # fresh solvers: nothing compiled is reused
     r2 = rank(sc, max_cells=2, max_reflections=1, progress=False).to_dict()
     assert strip_times(r1) == strip_times(r2)
     l1 = layout_search(sc, (9, 9))

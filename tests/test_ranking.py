@@ -24,6 +24,7 @@ def test_group_classes_by_hand():
     assert group_classes(vals, rtol=1e-7, atol=0.0) == [[0, 1], [2, 3], [4]]
 
 
+@pytest.mark.slow
 def test_frictionless_exact_ratio_is_degenerate():
     # paper: tan(alpha_MC)/tan(beta) = q/r = 2: the 2x1 and the 4x2 lattice (k = 2), every offset,
     # reach e_d(alpha_MC); the optimum's stress ratio is s_min(mu) (the paper's question (i))
@@ -60,6 +61,7 @@ def test_frictionless_irrational_ratio_gap_shrinks():
     assert gaps[2]["gap"] < 0.01 * ref
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("t", [1.0, math.tan(theory.alpha_mc(0.226))])
 def test_frictional_x_is_unique_optimum(t):
     # paper: mu = 0.226, mu_w = 0.12: the X is the unique optimum around tan(beta) = tan(alpha_MC),

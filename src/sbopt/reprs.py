@@ -1,7 +1,7 @@
 """Compact text, HTML and SVG representations of the results (for the REPL and Jupyter).
 
-A repr says what the object is in one line; the HTML of a ranking is a short table of
-its best configurations; the SVG of a configuration is a thumbnail of the box, its
+A repr says what the object is in one line; the HTML of a ranking is a thumbnail of its
+optimum and a short table of its best configurations; the SVG of a configuration is a thumbnail of the box, its
 bands and its domains, drawn without matplotlib.
 
 Examples
@@ -18,6 +18,7 @@ True
 from __future__ import annotations
 
 import html
+import logging
 import math
 
 __all__ = ["configuration_repr", "configuration_svg", "evaluation_repr", "ranking_repr", "ranking_html",
@@ -76,8 +77,16 @@ def ranking_html(r, top: int = 10) -> str:
                    f"<td>{html.escape(c.label)}</td></tr>" for k, c in enumerate(r.configurations[:top]))
     more = len(r.configurations) - top
     tail = f"<tr><td colspan='5'>... {more} more (to_frame() has all)</td></tr>" if more > 0 else ""
+    thumb = ""
+    if r.configurations:
+        try:
+            from sbopt.catalogue import rebuild
+
+            thumb = configuration_svg(rebuild(r.configurations[0], r.scene), size=120)
+        except (KeyError, ValueError) as exc:  # a spec that no longer builds: the table alone, and say why
+            logging.getLogger("sbopt").info("ranking thumbnail not drawn: %s", exc)
     return (f"<p><b>Ranking</b> {html.escape(_scene(r.scene))}: {len(r.configurations)} configurations, "
-            f"unique optimum: {r.optimum.get('unique')}</p><table><tr><th>rank</th><th>class</th><th>e</th><th>s</th>"
+            f"unique optimum: {r.optimum.get('unique')}</p>{thumb}<table><tr><th>rank</th><th>class</th><th>e</th><th>s</th>"
             f"<th>layout</th></tr>{rows}{tail}</table>")
 
 
