@@ -6,6 +6,7 @@ themselves are checked against every backend and scipy in ``tests/test_lp.py``.
 """
 
 import numpy as np
+import pytest
 
 from sbopt import evaluate as evaluate_module
 from sbopt import statics
