@@ -65,7 +65,7 @@ res.to_frame()
 # $180^\circ - \alpha$ coincide, peaks at the lattice angle.
 
 # %%
-plot_intensity(field)
+plot_intensity(field, kernel=res.kernel.kernel if res.kernel else 0.0)  # smoothed as the detection smoothed
 
 # %%
 plot_correlation(res)
@@ -94,7 +94,7 @@ results = {}
 for k in (1.0, 1.5, 2.0):
     fields = coarse_grain_each(parts, k * d)
     for l in (8, 10, 12):
-        r = detect(fields, l * d, progress=False, width=False)
+        r = detect(fields, l * d, progress=False, width=False, kernel=0.0)  # coarse-grained: no second smoothing
         results[(k, l)] = (r, fields)
         print(f" {k:6.1f}      {l:6d}       {r.angle_deg:6.1f}       {r.angle_err_deg:5.1f}")
         assert 0 <= r.angle_deg <= 90 and r.n_points > 0 and r.angle_err_deg > 5  # honest: noisy

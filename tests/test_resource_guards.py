@@ -49,6 +49,12 @@ def test_detect_tiny_kernel_refused(capsys):
     _refused(["detect", DUMP, "--segment", "6", "--kernel", "1e-6", "--no-progress"], capsys, "--kernel")
 
 
+def test_detect_honours_max_memory(capsys):
+    # the excerpt at its default kernel needs a few MB: refused under a 1 kB limit, by the same guard
+    _refused(["--max-memory", "1K", "detect", DUMP, "--segment", "6", "--kernel", "1.5", "--no-progress"], capsys,
+             "--kernel")
+
+
 def test_max_memory_lowers_the_limit(capsys):
     # a 5x5 layout fits the default limit but not 1 MB
     _refused(["--max-memory", "1M", "layout", "--aspect", "1", "--mu", "0.3", "--nodes", "5", "5"], capsys, "--nodes")

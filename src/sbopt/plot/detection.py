@@ -14,8 +14,12 @@ from sbopt.plot._base import new_axes
 __all__ = ["plot_intensity", "plot_correlation"]
 
 
-def plot_intensity(fields, ax=None, max_snapshots: int = 200):
-    """Mean shear intensity of ``fields`` (a VelocityField or a list); returns the Figure."""
+def plot_intensity(fields, ax=None, max_snapshots: int = 200, kernel: float = 0.0):
+    """Mean shear intensity of ``fields`` (a VelocityField or a list); returns the Figure.
+
+    ``kernel`` smooths each field before differentiation (as the detection did, see
+    :func:`sbopt.detection.intensity.shear_intensity`).
+    """
     from sbopt.detection.intensity import shear_intensity
 
     fields = [fields] if not isinstance(fields, (list, tuple)) else list(fields)
@@ -26,7 +30,7 @@ def plot_intensity(fields, ax=None, max_snapshots: int = 200):
     for f in use:
         k = min(f.nt, max(1, max_snapshots // len(use)))
         sel = np.unique(np.linspace(0, f.nt - 1, k).round().astype(int))
-        total += shear_intensity(f.snapshots(sel)).sum(axis=0)
+        total += shear_intensity(f.snapshots(sel), kernel).sum(axis=0)
         count += sel.size
     fig, ax = new_axes(ax, (5.5, 5.0 * f0.ny / f0.nx + 1.0))
     x0, x1, y0, y1 = f0.extent
@@ -47,7 +51,9 @@ def plot_correlation(result, ax=None):
     f = result.fit
     if f.fit_ok:
         a = np.linspace(0, 90, 361)
-        ax.plot(a, f.model(a), "-", label=f"Gaussian fit: {f.angle_deg:.2f} $\\pm$ {result.angle_err_deg:.2f}$^\\circ$")
+        quality = getattr(result, "quality", None)
+        ax.plot(a, f.model(a), "-", label=f"fit: {f.angle_deg:.2f} $\\pm$ {result.angle_err_deg:.2f}$^\\circ$"
+                + (f" ({quality})" if quality else ""))
     ax.set_xlabel(r"$\alpha$ (degrees, $\alpha$ and $180^\circ-\alpha$ folded)")
     ax.set_ylabel(r"$C_I(\alpha, l)$")
     ax.set_xlim(0, 90)
