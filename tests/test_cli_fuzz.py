@@ -181,7 +181,7 @@ def test_detect_grid(nx, ny, fill, segment, tmp_path_factory, capsys):
     check_contract(["detect", f, "--segment", segment, "--no-progress"], capsys)
 
 
-@pytest.mark.parametrize("text", ["", "x,y,vx,vy\n", "x,y,vx,vy\n0,0,0,0\n", "x,y,vx,vy\n0,0,nan,0\n1,1,0,0\n",
+@pytest.mark.parametrize("text", ["", "\n\n\n", "x,y,vx,vy\n", "x,y,vx,vy\n0,0,0,0\n", "x,y,vx,vy\n0,0,nan,0\n1,1,0,0\n",
                                   "a,b\n1,2\n", "ITEM: TIMESTEP\n", "\x00\x01\x02"])
 def test_detect_particles(text, tmp_path, capsys):
     f = tmp_path / "p.csv"
@@ -219,3 +219,16 @@ def test_huge_box_is_one_line(tmp_path, capsys):
                              "bands": [[[0, 0], [1e150, 1e150]]]}))
     check_contract(["evaluate", f], capsys)
     assert math.isfinite(1e150)
+
+
+@pytest.mark.parametrize("text", [
+    "ITEM: TIMESTEP\n",
+    "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n-5\n",
+    "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\nITEM: ATOMS id x y vx vy\n1 0 0 0 0\n",
+    "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\nITEM: ATOMS id x y\n1 0 0\n",
+    "ITEM: TIMESTEP\nabc\n",
+])
+def test_detect_hostile_dumps(text, tmp_path, capsys):
+    f = tmp_path / "run.dump"
+    f.write_text(text)
+    check_contract(["detect", f, "--segment", "1", "--kernel", "0.5", "--no-progress"], capsys)

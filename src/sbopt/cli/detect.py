@@ -27,7 +27,7 @@ from sbopt.detection.dumps import iter_lammps_frames, iter_table_frames, sniff_f
 from sbopt.detection.fields import FieldError, VelocityField, is_grid_npz, load_field_npz
 from sbopt.detection.particles import ParticleError, Particles, read_particles_csv, read_particles_npz
 from sbopt.detection.stream import detect_frames, detect_runs
-from sbopt.cli.validate import add_figure_args, output_dir
+from sbopt.cli.validate import add_figure_args, input_file, output_dir
 from sbopt.detection.correlation import DetectionError
 from sbopt.errors import InputError
 
@@ -114,10 +114,8 @@ def _format(path: Path, fmt: str) -> str:
 
 
 def _check_file(path) -> Path:
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"FILE {path}: no such file")
-    return path
+    """A readable, non-empty regular file (:func:`sbopt.cli.validate.input_file`)."""
+    return input_file(str(path), "FILE")
 
 
 def load_input(path, fmt: str = "auto", types=None):
@@ -132,7 +130,12 @@ def load_input(path, fmt: str = "auto", types=None):
             raise InputError(f"{path}: cannot read as .npz ({exc})") from None
         return load_field_npz(path) if grid else read_particles_npz(path)
     if fmt == "csv":
-        return read_particles_csv(path)
+        try:
+            return read_particles_csv(path)
+        except (IndexError, ValueError) as exc:  # numpy's parser on a file without a header or rows
+            if isinstance(exc, InputError):
+                raise
+            raise InputError(f"{path}: not a CSV of particles with a header line x, y, vx, vy ({exc})") from None
     return Particles(tuple(stream_input(path, fmt, types)))
 
 
