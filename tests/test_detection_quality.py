@@ -154,10 +154,9 @@ def test_bad_input_is_exit_2_and_one_line(case, word, small_npz, tmp_path, capsy
     from sbopt.cli import main
 
     capsys.readouterr()
-    with pytest.raises(SystemExit) as exc:
-        main(["detect", *args])
+    code = main(["detect", *args])  # main returns the exit code (sbopt.cli.app)
     out, err = capsys.readouterr()
-    assert exc.value.code == 2 and out == "", err
+    assert code == 2 and out == "", err
     assert len(err.strip().splitlines()) == 1 and word in err, err
     assert list(tmp_path.glob("*.png")) == []
 

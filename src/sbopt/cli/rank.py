@@ -6,6 +6,7 @@ All of the rank command lives here (its flags and its run), so that it can grow 
 from __future__ import annotations
 
 from sbopt.cli.validate import integer, number, progress_enabled
+from sbopt.errors import InputError
 
 __all__ = ["add_parser", "run", "scene_from_args"]
 
@@ -43,6 +44,12 @@ def run(args) -> dict:
     from sbopt.ranking import rank
     from sbopt.search.generate import check_size
 
+    from sbopt.search.generate import MAX_CELLS, MAX_REFLECTIONS
+
+    for flag, v, top in (("--max-cells", args.max_cells, MAX_CELLS), ("--max-reflections", args.max_reflections,
+                                                                      MAX_REFLECTIONS)):
+        if v > top:
+            raise InputError(f"{flag} must be <= {top}, got {v}")
     check_size(args.max_cells, args.max_reflections)
     if args.no_cache:
         from sbopt.nlp import cache
