@@ -22,7 +22,7 @@ import sys
 import warnings
 from typing import Sequence
 
-from sbopt.cli import catalogue, detect, evaluate, fit, layout, optimize, plot, rank, theory
+from sbopt.cli import catalogue, dem, detect, evaluate, fit, layout, optimize, plot, rank, theory
 from sbopt.cli.output import emit, render
 from sbopt.cli.summary import SUMMARIES, add_summary_arg
 from sbopt.errors import InputError, NumericalError
@@ -54,10 +54,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="refuse work estimated to need more memory than SIZE (e.g. 4G, 500M; "
                         "default: a quarter of the machine's memory)")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parsers = []
     for module in COMMANDS:
         sp = module.add_parser(sub)
         if sp.prog.split()[-1] in SUMMARIES:
             add_summary_arg(sp)
+        parsers.append(sp)
+    parsers += dem.add_parsers(sub)
+    for sp in parsers:
         sp.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
         sp.add_argument("--max-memory", type=parse_memory, default=argparse.SUPPRESS, metavar="SIZE",
                         help=argparse.SUPPRESS)
@@ -91,7 +95,10 @@ def _run(argv, handler: "_Capture") -> tuple[int, str | None, str | None]:
         handler.setLevel(logging.DEBUG if args.verbose > 1 else logging.INFO)
         with memory_limit(args.max_memory):
             result = args.func(args)
-            summary = SUMMARIES[args.command](result) if getattr(args, "summary", False) else None
+            if isinstance(result, dict) and "_text" in result:  # a command's own table (sbopt compare --summary)
+                summary = result["_text"]
+            else:
+                summary = SUMMARIES[args.command](result) if getattr(args, "summary", False) else None
             return 0, render(result, summary), None
     except InputError as exc:
         log.info("input error", exc_info=True)

@@ -55,7 +55,18 @@ VERDICTS = ("optimal", "alias", "not_admissible", "not_realizable", "solver_fail
 #: Further starts a family gets before it is reported as ``solver_failed``.
 DEFAULT_RETRIES = 2
 
-_SOLVERS: dict[str, FamilySolver] = {}  # per process: one solver (compiled NLPs) per family
+#: IPOPT's iteration cap per pass, and the passes, in the search. Measured: every successful family
+#: NLP of ``sbopt rank`` at 4x4/3 and at 8x8/6 (tan(beta) = 0.6, mu = 0.2176; 25 and 94 families) took
+#: at most 143 iterations in all; a family still going after 400, or after a quasi-Newton and an
+#: exact-Hessian pass, is failing (a single ``sbopt optimize`` keeps 1000 iterations and 3 passes).
+SEARCH_OPTIONS = {"ipopt.max_iter": 400}
+SEARCH_ROUNDS = 2
+
+#: Compiled solvers kept per process (the most recently used families): a sweep reuses them from
+#: scene to scene, and memory stays bounded however many families a ranking has.
+MAX_SOLVERS = 128
+
+_SOLVERS: dict[str, FamilySolver] = {}  # per process: one solver (compiled NLPs) per family, in LRU order
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,10 +95,14 @@ def default_workers() -> int:
 
 
 def _solver(family: Family) -> FamilySolver:
-    if family.name not in _SOLVERS:
+    solver = _SOLVERS.pop(family.name, None)
+    if solver is None:
         # the search drops unsuccessful NLP results unread: no evaluator run at their theta*
-        _SOLVERS[family.name] = FamilySolver(family, check_failed=False)
-    return _SOLVERS[family.name]
+        solver = FamilySolver(family, options=SEARCH_OPTIONS, check_failed=False, rounds=SEARCH_ROUNDS)
+    _SOLVERS[family.name] = solver  # most recent last
+    while len(_SOLVERS) > MAX_SOLVERS:
+        del _SOLVERS[next(iter(_SOLVERS))]
+    return solver
 
 
 def _usable(res: OptimizationResult) -> bool:
