@@ -73,8 +73,6 @@ def test_evaluator_fast_path_equals_full_path_on_lattices_with_gcd_above_one(mon
         _same(ev1, ev2)
 
 
-@pytest.mark.xfail(strict=False, reason="fails on main as well since the search's gcd-lattice change (lattice 2x2 "
-                   "is no longer solved: KeyError; and no NLP of these families fails any more): the lead's to update")
 def test_rank_skips_only_the_checks_of_failed_nlps(monkeypatch):
     """The search's solvers skip the evaluator at theta* where the NLP failed (the ranking drops those
     results unread). SECOND METHOD: the same ranking with solvers that run every check gives the same
@@ -95,7 +93,12 @@ def test_rank_skips_only_the_checks_of_failed_nlps(monkeypatch):
     r2 = ranking.rank(sc, families=fams, progress=False)
     assert strip(r1.to_dict()) == strip(r2.to_dict())
     n_failed = 0
-    for fam in fams:
+    # lattice 1x3: screened out of the ranking (no cells steep enough), its NLP fails: the search's
+    # solver for it skips the evaluator there
+    lean["lattice 1x3"] = run._solver(lattice(1, 3))
+    for fam in fams + [lattice(1, 3)]:
+        if fam.name not in lean:  # lattice 2x2: a multiple of 1x1, evaluated at its uniform cells
+            continue
         for th in [None] + [np.full(fam.n_params, 0.05)] * bool(fam.n_params):
             try:
                 res = lean[fam.name].solve(sc, theta0=th)
