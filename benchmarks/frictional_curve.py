@@ -12,8 +12,8 @@ import csv
 import math
 from pathlib import Path
 
-from sbopt.fitting import read_measurements
-from sbopt.friction.plots import frictional_curve_figure, frictional_curves
+from sbopt.friction.fitting import read_measurements
+from sbopt.plot.friction import frictional_curve_figure, frictional_curves
 from sbopt.scene import Scene
 
 ROOT = Path(__file__).parents[1]

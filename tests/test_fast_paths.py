@@ -6,6 +6,7 @@ themselves are checked against every backend and scipy in ``tests/test_lp.py``.
 """
 
 import numpy as np
+import pytest
 
 from sbopt import evaluate as evaluate_module
 from sbopt import statics
@@ -55,6 +56,7 @@ def _same(ev1, ev2):
             assert v == w, k
 
 
+@pytest.mark.slow
 def test_evaluator_fast_path_equals_full_path_on_lattices_with_gcd_above_one(monkeypatch):
     """Lattices with g = gcd(q, r) > 1 have g - 1 free modes and many slip-sign patterns; the evaluator
     computes the rank of the balance and the least violation only for what it reports. SECOND METHOD:
@@ -75,7 +77,7 @@ def test_rank_skips_only_the_checks_of_failed_nlps(monkeypatch):
     """The search's solvers skip the evaluator at theta* where the NLP failed (the ranking drops those
     results unread). SECOND METHOD: the same ranking with solvers that run every check gives the same
     JSON (times aside); a failed result has no check and says why, a successful one is checked."""
-    from test_hard_cases import _strip_times as strip
+    from derivations import strip_times as strip
 
     from sbopt import ranking
     from sbopt.nlp import FamilySolver

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from sbopt import theory
@@ -34,8 +34,7 @@ def test_mu_from_stress_ratio_inverts(mu):
 @given(st.floats(0.0, 2.0), st.floats(0.01, 1.55))
 def test_two_forms_of_e_d_agree(mu, alpha):
     # paper Eq. (dissiprate): mu/(cos a sin a (1 - mu cot a)) = mu (tan^2 a + 1)/(tan a - mu)
-    if alpha <= math.atan(mu) + 1e-6:
-        return
+    assume(alpha > math.atan(mu) + 1e-6)
     t = math.tan(alpha)
     assert theory.diagonal_dissipation(alpha, mu) == pytest.approx(mu * (t * t + 1) / (t - mu), rel=1e-10)
 
@@ -91,3 +90,19 @@ def test_vectorised_no_nan():
     a = np.linspace(0.5, 1.5, 11)
     e = theory.diagonal_dissipation(a, 0.2)
     assert np.all(np.isfinite(e)) and np.all(e > 0)
+
+
+@pytest.mark.parametrize("s", [1.0 + 1e-12, 1.54, 1e3, 1e15, 1e17, 1e300])
+def test_mu_from_stress_ratio_without_cancellation(s):
+    # independent derivation: s = (mu + sqrt(1 + mu^2))^2 is solved by mu = sinh(ln(s) / 2)
+    # (sqrt(s) = e^u with mu = sinh u), which has no cancellation at large s
+    import math
+
+    expected = math.sinh(math.log(s) / 2.0)
+    assert theory.mu_from_stress_ratio(s) == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.2, 3.0, 1e8, 1e15])
+def test_stress_ratio_round_trip_at_large_mu(mu):
+    # the round trip mu -> s -> mu is exact to rounding (the old formula was off by 8e-4 at s = 1e15)
+    assert theory.mu_from_stress_ratio(theory.stress_ratio_min(mu)) == pytest.approx(mu, rel=1e-12, abs=1e-15)

@@ -38,7 +38,8 @@ import numpy as np
 from shapely.geometry import Polygon
 
 from sbopt.arrangement import DEFAULT_TOL, ConfigurationError, build_arrangement
-from sbopt.scene import WALLS, Box
+from sbopt.box import GROUP, SLOPE_SIGN, WALL_MAP, WALLS
+from sbopt.scene import Box
 
 __all__ = [
     "ConfigurationError",
@@ -145,6 +146,16 @@ class Configuration:
     node_origin: tuple = ()
     input_segments: tuple = ()
 
+    def __repr__(self) -> str:
+        from sbopt.reprs import configuration_repr
+
+        return configuration_repr(self)
+
+    def _repr_svg_(self) -> str:
+        from sbopt.reprs import configuration_svg
+
+        return configuration_svg(self)
+
     # -- construction ---------------------------------------------------------------
     @classmethod
     def from_bands(cls, box: Box, bands: Sequence[Sequence[Sequence[float]]], tol: float = DEFAULT_TOL) -> "Configuration":
@@ -229,11 +240,7 @@ class Configuration:
         slope. With ``symmetric=True`` the key is the least over the box's symmetry
         group (the two mirror axes and the half turn), so mirror images share a key.
         """
-        maps = [({}, 1)]
-        if symmetric:
-            maps += [({"left": "right", "right": "left"}, -1),
-                     ({"top": "bottom", "bottom": "top"}, -1),
-                     ({"left": "right", "right": "left", "top": "bottom", "bottom": "top"}, 1)]
+        maps = [(WALL_MAP[g], SLOPE_SIGN[g]) for g in (GROUP if symmetric else GROUP[:1])]
         keys = []
         for wmap, slope in maps:
             g = nx.Graph()

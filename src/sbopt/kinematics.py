@@ -14,8 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sbopt.box import WALL_AXIS, WALL_TANGENT_AXIS, wall_velocity as _wall_velocity
 from sbopt.configuration import Topology
 from sbopt.linear import LinearSystem
+from sbopt.tolerances import DEFAULT as TOLERANCES
 
 __all__ = [
     "WALL_AXIS",
@@ -27,13 +29,6 @@ __all__ = [
     "solve_kinematics",
 ]
 
-#: Axis of each wall's normal, and of its tangent.
-WALL_AXIS = {"bottom": 1, "top": 1, "left": 0, "right": 0}
-WALL_TANGENT_AXIS = {"bottom": 0, "top": 0, "left": 1, "right": 1}
-
-
-def _wall_velocity(wall: str, u_x, u_y):
-    return {"bottom": u_y, "top": -u_y, "left": -u_x, "right": u_x}[wall]
 
 
 def kinematic_system(topo: Topology, normals, u_x, u_y) -> LinearSystem:
@@ -65,7 +60,7 @@ def wall_slip_system(topo: Topology) -> LinearSystem:
     return LinearSystem.from_entries(entries, [0.0] * len(topo.contacts), (len(topo.contacts), 2 * topo.n_domains))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: equality is identity, hash works
 class KinematicSolution:
     """Least-squares solution of the kinematics and its null space.
 
@@ -80,7 +75,7 @@ class KinematicSolution:
     null: np.ndarray
 
 
-def solve_kinematics(system: LinearSystem, velocity_scale: float, tol: float = 1e-9) -> KinematicSolution:
+def solve_kinematics(system: LinearSystem, velocity_scale: float, tol: float = TOLERANCES.kinematics) -> KinematicSolution:
     """Solve a numeric :func:`kinematic_system` (SVD: rank, particular solution, null space)."""
     A = system.matrix()
     b = np.asarray(system.rhs, float)

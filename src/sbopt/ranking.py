@@ -119,6 +119,22 @@ class Ranking:
                 "screened": [{"family": o["family"], "verdict": o["verdict"], "reason": o["reason"]}
                              for o in self.outcomes if o["verdict"] in ("not_admissible", "not_realizable")]}
 
+    def to_frame(self):
+        """The configurations as a pandas DataFrame (:func:`sbopt.frames.ranking_frame`)."""
+        from sbopt.frames import ranking_frame
+
+        return ranking_frame(self)
+
+    def __repr__(self) -> str:
+        from sbopt.reprs import ranking_repr
+
+        return ranking_repr(self)
+
+    def _repr_html_(self) -> str:
+        from sbopt.reprs import ranking_html
+
+        return ranking_html(self)
+
     @classmethod
     def from_dict(cls, d) -> "Ranking":
         outcomes = [dict(o, status="", attempts=0) for o in d.get("screened", ())]

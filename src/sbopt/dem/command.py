@@ -1,6 +1,6 @@
 """``sbopt simulate`` and ``sbopt compare``: argument parsing, the JSON and the ``--summary`` table.
 
-``cli.py`` registers both with ``add_parsers(subparsers)``; each ``run_*`` returns the
+``sbopt.cli.dem`` registers both with ``add_parsers(subparsers)``; each ``run_*`` returns the
 JSON-able dict and raises :class:`sbopt.errors.InputError` on bad input (exit 2) and
 ``RuntimeError`` when valid input cannot be finished (exit 1).
 

@@ -1,8 +1,9 @@
 """Memory budget: estimate before allocating, refuse what cannot fit.
 
 :func:`available_bytes` is ``MemAvailable`` of ``/proc/meminfo`` (Linux), else the
-physical memory; :func:`check_bytes` raises :class:`sbopt.errors.InputError` naming
-the parameter when an estimate exceeds half of it (the machine is shared).
+physical memory; :func:`check_bytes` raises :class:`sbopt.errors.ResourceError` (an
+``InputError``, exit 2) naming the parameter when an estimate exceeds half of it (the
+machine is shared) or the package's limit ``--max-memory`` (:mod:`sbopt.resources`).
 
 Examples
 --------
@@ -10,14 +11,14 @@ Examples
 >>> check_bytes(10**18, "--spacing")  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
-sbopt.errors.InputError: --spacing: the estimated memory (1000000000.0 GB) exceeds half the available memory ...
+sbopt.errors.ResourceError: --spacing: the estimated memory (1000000000.0 GB) exceeds the memory limit ...
 """
 
 from __future__ import annotations
 
 import os
 
-from sbopt.errors import InputError
+from sbopt.errors import ResourceError
 
 __all__ = ["available_bytes", "check_bytes"]
 
@@ -38,10 +39,16 @@ def available_bytes() -> int:
 
 
 def check_bytes(n_bytes: float, what: str, hint: str = "") -> None:
-    """Raise :class:`InputError` if ``n_bytes`` exceeds half the available memory."""
-    avail = available_bytes()
-    if n_bytes > 0.5 * avail:
-        raise InputError(
-            f"{what}: the estimated memory ({n_bytes / 1e9:.1f} GB) exceeds half the available memory "
-            f"({avail / 1e9:.1f} GB){'; ' + hint if hint else ''}"
+    """Raise :class:`sbopt.errors.ResourceError` (an ``InputError``) if ``n_bytes`` exceeds the memory
+    limit: half the available memory, or the package's limit (:func:`sbopt.resources.current_limit`,
+    the command line's ``--max-memory``) when that is lower."""
+    from sbopt.resources import current_limit
+
+    half = 0.5 * available_bytes()
+    limit = min(half, current_limit())
+    if n_bytes > limit:
+        which = "half the available memory" if limit == half else "--max-memory or its default"
+        raise ResourceError(
+            f"{what}: the estimated memory ({n_bytes / 1e9:.1f} GB) exceeds the memory limit "
+            f"({limit / 1e9:.1f} GB, {which}){'; ' + hint if hint else ''}; or raise the limit with --max-memory"
         )

@@ -73,6 +73,12 @@ class DetectionResult:
     def quality(self) -> str:
         return self.verdict.quality if self.verdict is not None else "none"
 
+    def to_frame(self):
+        """The result as a one-row pandas DataFrame (:func:`sbopt.frames.detection_frame`)."""
+        from sbopt.frames import detection_frame
+
+        return detection_frame(self)
+
     def to_json(self) -> dict:
         """The command's JSON: angle, error, verdict, and the parameters used (kernel, segment, spacing, frames)."""
         def r(v, nd=4):

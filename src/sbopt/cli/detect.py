@@ -4,14 +4,19 @@ Argument handling only; the work is in the library (:func:`sbopt.detection.detec
 :func:`~sbopt.detection.detect.detect_samples` for gridded fields,
 :func:`sbopt.detection.stream.detect_frames` / :func:`~sbopt.detection.stream.detect_runs`
 for particle files, streamed frame by frame). Several files form an ensemble.
-``run(args)`` returns the JSON-able dict of :meth:`DetectionResult.to_json` and raises
-:class:`sbopt.errors.InputError` on bad input; figures are written only with ``--out``.
-``cli.py`` wires it: ``add_parser(subparsers)`` registers ``detect``.
+``run(args)`` returns the JSON-able dict of :meth:`DetectionResult.to_json` (with ``outcome``)
+and raises :class:`sbopt.errors.InputError` on bad input; figures (:mod:`sbopt.plot`) are written
+only with ``--out DIR``, in ``--format png|pdf|svg``; the input's format is ``--input-format``.
+A field without a band is a result (``outcome: "no band found"``, exit 0). A kernel whose
+coarse-graining grid would not fit in memory is refused before the frame is gridded
+(:mod:`sbopt.detection.budget`, which honours ``--max-memory``).
+``sbopt.cli.app`` registers it with ``add_parser(subparsers)``.
 """
 
 from __future__ import annotations
 
 import argparse
+import logging
 import warnings
 from pathlib import Path
 
@@ -20,12 +25,15 @@ import numpy as np
 from sbopt.detection.detect import DetectionResult, detect, detect_samples
 from sbopt.detection.dumps import iter_lammps_frames, iter_table_frames, sniff_format
 from sbopt.detection.fields import FieldError, VelocityField, is_grid_npz, load_field_npz
-from sbopt.detection.intensity import shear_intensity
 from sbopt.detection.particles import ParticleError, Particles, read_particles_csv, read_particles_npz
 from sbopt.detection.stream import detect_frames, detect_runs
+from sbopt.cli.validate import add_figure_args, input_file, output_dir
+from sbopt.detection.correlation import DetectionError
 from sbopt.errors import InputError
 
 __all__ = ["add_parser", "run", "analyse", "load_input", "parse_snapshots", "parse_types", "write_figures"]
+
+log = logging.getLogger("sbopt")
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -49,13 +57,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="box of the particle data (default: each frame's particle extent)")
     p.add_argument("--types", default=None,
                    help="particle types to keep, comma-separated integers (e.g. 1,2: drops wall particles)")
-    p.add_argument("--format", choices=("auto", "npz", "csv", "lammps", "table"), default="auto",
-                   help="input format (table: YADE/LIGGGHTS text export with a header line)")
+    p.add_argument("--input-format", dest="format", choices=("auto", "npz", "csv", "lammps", "table"),
+                   default="auto", help="format of FILE (table: YADE/LIGGGHTS text export with a header line; "
+                                        "default: from the suffix or the first line)")
     p.add_argument("--snapshots", default=None, help="snapshot selection START:STOP[:STEP] (python slice)")
     p.add_argument("--step", type=float, default=1.0, help="angle step in degrees (divides 180; default 1)")
     p.add_argument("--bootstrap", type=int, default=200, help="bootstrap replicates of the error (default 200)")
     p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap and the sub-cell dither")
-    p.add_argument("--out", default=None, help="directory for the figures (default: no figures)")
+    add_figure_args(p, "the C_I(alpha) curve and, for gridded input, the intensity map")
     p.add_argument("--no-figures", action="store_true", help="do not write figures (also without --out)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -100,15 +109,13 @@ def _format(path: Path, fmt: str) -> str:
         return "csv"
     sniffed = sniff_format(path)
     if sniffed is None:
-        raise InputError(f"{path}: cannot tell the format; use --format npz, csv, lammps or table")
+        raise InputError(f"{path}: cannot tell the format; use --input-format npz, csv, lammps or table")
     return sniffed
 
 
 def _check_file(path) -> Path:
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(f"FILE {path}: no such file")
-    return path
+    """A readable, non-empty regular file (:func:`sbopt.cli.validate.input_file`)."""
+    return input_file(str(path), "FILE")
 
 
 def load_input(path, fmt: str = "auto", types=None):
@@ -123,7 +130,12 @@ def load_input(path, fmt: str = "auto", types=None):
             raise InputError(f"{path}: cannot read as .npz ({exc})") from None
         return load_field_npz(path) if grid else read_particles_npz(path)
     if fmt == "csv":
-        return read_particles_csv(path)
+        try:
+            return read_particles_csv(path)
+        except (IndexError, ValueError) as exc:  # numpy's parser on a file without a header or rows
+            if isinstance(exc, InputError):
+                raise
+            raise InputError(f"{path}: not a CSV of particles with a header line x, y, vx, vy ({exc})") from None
     return Particles(tuple(stream_input(path, fmt, types)))
 
 
@@ -226,42 +238,17 @@ def _is_grid(path: Path) -> bool:
         raise InputError(f"{path}: cannot read as .npz ({exc})") from None
 
 
-def write_figures(result: DetectionResult, field: VelocityField | None, out: Path, stem: str) -> list[Path]:
-    """``<stem>_correlation.png`` and, for gridded input, ``<stem>_intensity.png`` (mean ``I``)."""
-    from matplotlib.figure import Figure
+def write_figures(result: DetectionResult, field: VelocityField | None, out: Path, stem: str,
+                  fmt: str = "png") -> list[Path]:
+    """``<stem>_correlation.<fmt>`` and, for gridded input, ``<stem>_intensity.<fmt>`` (mean ``I``)."""
+    from sbopt.plot import plot_correlation, plot_intensity, save
 
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     if field is not None:
         kern = result.kernel.kernel if result.kernel and result.kernel.source != "coarse graining" else 0.0
-        i_mean = shear_intensity(field.snapshots(slice(0, min(field.nt, 50))), kern).mean(axis=0)
-        fig = Figure(figsize=(5, 5 * field.ny / field.nx + 0.5))
-        ax = fig.subplots()
-        x0, x1, y0, y1 = field.extent
-        im = ax.imshow(i_mean, origin="lower", extent=(x0, x1, y0, y1), cmap="magma", aspect="equal")
-        fig.colorbar(im, ax=ax, label=r"$I_{vg}=|\nabla v|^2$")
-        ax.set_xlabel("x")
-        ax.set_ylabel("y")
-        ax.set_title(f"local shear intensity (mean of {min(field.nt, 50)} snapshot(s))")
-        fig.tight_layout()
-        paths.append(out / f"{stem}_intensity.png")
-        fig.savefig(paths[-1], dpi=110)
-    c = result.curve
-    fig = Figure(figsize=(5.5, 4))
-    ax = fig.subplots()
-    ax.plot(c.folded_angles_deg, c.folded_values, "+", label=f"$C_I$, l = {c.segment:g}")
-    f = result.fit
-    if f.fit_ok:
-        a = np.linspace(0, 90, 361)
-        ax.plot(a, f.model(a), "-",
-                label=f"fit: {f.angle_deg:.2f} $\\pm$ {result.angle_err_deg:.2f}$^\\circ$ ({result.quality})")
-    ax.set_xlabel(r"$\alpha$ (degrees, $\alpha$ and $180^\circ-\alpha$ folded)")
-    ax.set_ylabel(r"$C_I(\alpha, l)$")
-    ax.set_xlim(0, 90)
-    ax.legend()
-    fig.tight_layout()
-    paths.append(out / f"{stem}_correlation.png")
-    fig.savefig(paths[-1], dpi=110)
+        paths.append(save(plot_intensity(field, kernel=kern), out / f"{stem}_intensity.{fmt}"))
+    paths.append(save(plot_correlation(result), out / f"{stem}_correlation.{fmt}"))
     return paths
 
 
@@ -271,14 +258,24 @@ def run(args) -> dict:
     Nothing goes to stderr but the one-line error: a numerical warning raised on the way is
     recorded and reported in the JSON (``"warnings"``), not printed.
     """
+    out_dir = getattr(args, "out", None)
+    if out_dir is not None:
+        output_dir(out_dir)  # before the work: an unwritable --out is refused at once
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        res, field = analyse(args)
-    out_dir = getattr(args, "out", None)
+        try:
+            res, field = analyse(args)
+        except DetectionError as exc:
+            if "no band found" not in str(exc):
+                raise
+            log.info("detect: no band found: %s", exc)  # a valid field without a band is a result
+            return {"outcome": "no band found", "reason": str(exc), "angle_deg": None, "angle_err_deg": None,
+                    "width": None, "n_points": 0}
+    out = {"outcome": "ok", **res.to_json()}
     if out_dir is not None and not getattr(args, "no_figures", False):
         files = args.file if isinstance(args.file, (list, tuple)) else [args.file]
-        write_figures(res, field, Path(out_dir), Path(files[0]).stem)
-    out = res.to_json()
+        out["figures"] = [str(p) for p in write_figures(res, field, Path(out_dir), Path(files[0]).stem,
+                                                        getattr(args, "figure_format", "png"))]
     if caught:
         out["warnings"] = sorted({f"{w.category.__name__}: {w.message}" for w in caught})
     return out
