@@ -6,6 +6,7 @@ SECOND METHOD for the answers: the same ranking without the cache (a cold build)
 import multiprocessing as mp
 
 import pytest
+from derivations import strip_times
 
 from sbopt.nlp import cache
 from sbopt.nlp.problem import FamilyNLP
@@ -14,12 +15,6 @@ from sbopt.scene import Scene
 from sbopt.search import run
 
 
-def _strip(d):
-    if isinstance(d, dict):
-        return {k: _strip(v) for k, v in d.items() if k != "time_s"}
-    if isinstance(d, list):
-        return [_strip(v) for v in d]
-    return d
 
 
 @pytest.fixture
@@ -46,12 +41,12 @@ def test_a_second_ranking_rebuilds_nothing_and_agrees(counted_builds, monkeypatc
     monkeypatch.setattr(run, "_SOLVERS", {})  # a new process: nothing compiled in memory
     second = rank(sc, max_cells=2, max_reflections=2, progress=False).to_dict()
     assert len(counted_builds) == n_built  # no build on the second run
-    assert _strip(first) == _strip(second)
+    assert strip_times(first) == strip_times(second)
     cache.disable()
     monkeypatch.setattr(run, "_SOLVERS", {})
     cold = rank(sc, max_cells=2, max_reflections=2, progress=False).to_dict()
     assert len(counted_builds) > n_built  # off: built again
-    assert _strip(cold) == _strip(first)
+    assert strip_times(cold) == strip_times(first)
 
 
 def _writer(args):

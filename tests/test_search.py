@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from derivations import strip_times
 
 from sbopt import theory
 from sbopt.arrangement import ConfigurationError
@@ -34,12 +35,6 @@ def _grid(fam, n):
             yield np.array(th)
 
 
-def _strip(d):
-    if isinstance(d, dict):
-        return {k: _strip(v) for k, v in d.items() if k not in ("time_s",)}
-    if isinstance(d, list):
-        return [_strip(v) for v in d]
-    return d
 
 
 @pytest.mark.parametrize("scene", [pytest.param(s, marks=pytest.mark.slow) if s.wall_friction == 0.2 else s
@@ -81,7 +76,7 @@ def test_outcomes_account_for_every_family_and_workers_do_not_change_the_answer(
     sc = Scene.from_aspect(0.6, mu=0.2176)
     r1 = rank(sc, max_cells=3, max_reflections=2, progress=False, workers=1)
     r2 = rank(sc, max_cells=3, max_reflections=2, progress=False, workers=2)
-    assert _strip(r1.to_dict()) == _strip(r2.to_dict())
+    assert strip_times(r1.to_dict()) == strip_times(r2.to_dict())
     counts = r1.outcome_counts()
     assert set(counts) == set(VERDICTS) and sum(counts.values()) == len(generate_families(3, 2))
     d = r1.to_dict()
