@@ -183,3 +183,20 @@ def test_rank_bad_limits_exit_2_with_one_line(argv, needle, capsys):
         code = exc.code
     out, err = capsys.readouterr()
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and needle in err
+
+
+def test_rank_that_cannot_fit_in_memory_is_refused_before_any_work(capsys):
+    """The estimate (search.generate.estimate_memory, a line through the measured peak RSS) against the
+    limit: 16 x 16 lattices on two processes need about 7.8 GiB (derivation: (16 * 256 - 80) MB * 2),
+    refused under a 4 GiB limit at once, with one line naming the limit."""
+    import time
+
+    from sbopt.search.generate import estimate_memory
+
+    assert estimate_memory(16, 2) == (16 * 256 - 80) * 2**20 * 2
+    t0 = time.perf_counter()
+    code = main(["rank", "--aspect", "0.6", "--mu", "0.2176", "--max-cells", "16", "--workers", "2",
+                 "--max-memory", "4G"])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert "--max-memory" in err and "--max-cells" in err and time.perf_counter() - t0 < 5

@@ -42,15 +42,18 @@ def scene_from_args(args):
 
 def run(args) -> dict:
     from sbopt.ranking import rank
-    from sbopt.search.generate import check_size
-
-    from sbopt.search.generate import MAX_CELLS, MAX_REFLECTIONS
+    from sbopt.resources import check_memory
+    from sbopt.search.generate import MAX_CELLS, MAX_REFLECTIONS, check_size, estimate_memory
+    from sbopt.search.run import default_workers
 
     for flag, v, top in (("--max-cells", args.max_cells, MAX_CELLS), ("--max-reflections", args.max_reflections,
                                                                       MAX_REFLECTIONS)):
         if v > top:
             raise InputError(f"{flag} must be <= {top}, got {v}")
     check_size(args.max_cells, args.max_reflections)
+    workers = default_workers() if args.workers is None else args.workers
+    check_memory(estimate_memory(args.max_cells, workers), f"rank --max-cells {args.max_cells} with {workers} "
+                 "process(es)", "lower --max-cells or --workers")
     if args.no_cache:
         from sbopt.nlp import cache
 

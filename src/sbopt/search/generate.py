@@ -16,7 +16,7 @@ from __future__ import annotations
 from sbopt.errors import InputError
 from sbopt.families import Family, diagonal, lattice, mirrored, reflecting_paths, x_pattern
 
-__all__ = ["generate_families", "estimate_families", "check_size", "PATH_COUNTS", "MAX_CELLS", "MAX_REFLECTIONS"]
+__all__ = ["generate_families", "estimate_families", "estimate_memory", "check_size", "PATH_COUNTS", "MAX_CELLS", "MAX_REFLECTIONS"]
 
 
 def _check_limits(max_cells, max_reflections) -> None:
@@ -57,6 +57,15 @@ PATH_COUNTS = {0: (1, 0), 1: (3, 2), 2: (6, 5), 3: (12, 11), 4: (24, 21), 5: (44
 #: The largest limits a ranking accepts: beyond them the families (paths grow about 2x per
 #: reflection) or a lattice's slip-sign mechanisms (up to 2^gcd(q, r)) do not fit a run.
 MAX_CELLS, MAX_REFLECTIONS = 16, max(PATH_COUNTS)
+
+
+def estimate_memory(max_cells: int, workers: int) -> float:
+    """Bytes a ranking needs at these limits: ``workers`` processes of at most
+    ``16 max_cells^2 - 80`` MB each (at least 150 MB), the line through the peak RSS measured for the
+    largest process (docs/benchmarks/rank_limits.md: 177 MB at 4x4 / 3, 948 MB at 8x8 / 6, 2133 MB at
+    12x12 / 6; the line gives 176, 944 and 2224). The biggest lattices dominate it."""
+    per = max(150.0, 16.0 * int(max_cells) ** 2 - 80.0)
+    return per * 2**20 * max(1, int(workers))
 
 
 def estimate_families(max_cells: int, max_reflections: int, mirrors: bool = True) -> int:
