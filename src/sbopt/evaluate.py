@@ -38,7 +38,7 @@ from sbopt.statics import least_violation as least_violation_lp
 __all__ = ["Evaluation", "evaluate", "slip_signs"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
 class Evaluation:
     """Everything the evaluator found for one layout in one scene.
 

@@ -130,7 +130,7 @@ def statics_system(
     return LinearSystem.from_entries(entries, rhs, (2 * topo.n_domains, layout.size)), layout
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
 class StaticSolution:
     """Outcome of :func:`realize`: forces of least ``sigma_yy`` or the least violation."""
 

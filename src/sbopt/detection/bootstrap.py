@@ -40,7 +40,7 @@ from sbopt.detection.peak import fit_peak
 __all__ = ["Bootstrap", "bootstrap", "block_weights"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
 class Bootstrap:
     """Replicates: fitted angles ``(n_boot,)`` (NaN where no peak) and folded curves ``(n_boot, n_folded)``."""
 

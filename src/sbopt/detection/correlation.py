@@ -131,7 +131,7 @@ def _angles(step_deg: float) -> np.ndarray:
     return np.arange(int(round(n))) * step
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
 class CorrelationCurve:
     """Sums and counts of the segment correlation, per angle and per block of snapshots.
 

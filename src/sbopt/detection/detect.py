@@ -41,7 +41,7 @@ __all__ = ["DetectionResult", "detect", "detect_samples", "field_curve", "finish
 SYSTEMATIC_DEG = 0.3
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
 class DetectionResult:
     """Detected band angle (degrees, ``[0, 90]``), its error, verdict, band width and the curve.
 

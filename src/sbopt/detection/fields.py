@@ -85,7 +85,7 @@ def _values(name: str, v, ny: int, nx: int) -> np.ndarray:
     return v
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
 class VelocityField:
     """A gridded 2-d velocity field with a snapshot axis.
 

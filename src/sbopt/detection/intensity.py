@@ -107,7 +107,7 @@ def shear_intensity(field: VelocityField, kernel: float = 0.0) -> np.ndarray:
     return intensity_from_arrays(field.vx, field.vy, field.dx, field.dy, kernel)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
 class IntensityParts:
     """``total = shear + volumetric + vorticity`` (each ``(nt, ny, nx)``).
 

@@ -73,7 +73,7 @@ def _arr(name: str, a, n: int | None) -> np.ndarray:
     return a
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
 class ParticleFrame:
     """One snapshot: positions ``x, y``, velocities ``vx, vy``, optional ``radius``, ``mass``."""
 
@@ -118,7 +118,7 @@ class ParticleFrame:
                 float(np.min(self.y - r)), float(np.max(self.y + r)))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
 class Particles:
     """Several snapshots; ``box = (x0, x1, y0, y1)`` if known (else taken from the data)."""
 

@@ -53,7 +53,7 @@ def fold_angle(a_deg: float) -> float:
     return 180.0 - a if a > 90.0 else a
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
 class PeakFit:
     """Result of :func:`fit_peak` (angles in degrees, folded onto ``[0, 90]``)."""
 

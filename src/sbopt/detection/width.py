@@ -43,7 +43,7 @@ from sbopt.detection.segment_test import _mask, _offsets, _prepare, _region
 __all__ = ["BandWidth", "band_width", "normal_chords"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
 class BandWidth:
     """``width`` (median chord, units of the grid), ``chords`` (all of them), ``n_snapshots`` used."""
 

@@ -15,7 +15,7 @@ from sbopt.nlp.problem import Mechanism
 __all__ = ["OptimizationResult"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
 class OptimizationResult:
     """The optimum of one family in one scene. Query variables by name with :meth:`value`."""
 
