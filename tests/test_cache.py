@@ -34,16 +34,16 @@ def counted_builds(tmp_path, monkeypatch):
 
 def test_a_second_ranking_rebuilds_nothing_and_agrees(counted_builds, monkeypatch):
     sc = Scene.from_aspect(0.8, mu=0.25, wall_friction=0.1)
-    monkeypatch.setattr(run, "_SOLVERS", {})
+    run.clear_solvers()
     first = rank(sc, max_cells=2, max_reflections=2, progress=False).to_dict()
     n_built = len(counted_builds)
     assert n_built > 5
-    monkeypatch.setattr(run, "_SOLVERS", {})  # a new process: nothing compiled in memory
+    run.clear_solvers()  # a new process: nothing compiled in memory
     second = rank(sc, max_cells=2, max_reflections=2, progress=False).to_dict()
     assert len(counted_builds) == n_built  # no build on the second run
     assert strip_times(first) == strip_times(second)
     cache.disable()
-    monkeypatch.setattr(run, "_SOLVERS", {})
+    run.clear_solvers()
     cold = rank(sc, max_cells=2, max_reflections=2, progress=False).to_dict()
     assert len(counted_builds) > n_built  # off: built again
     assert strip_times(cold) == strip_times(first)

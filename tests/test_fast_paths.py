@@ -86,11 +86,12 @@ def test_rank_skips_only_the_checks_of_failed_nlps(monkeypatch):
     sc = Scene.from_aspect(0.6, mu=0.2176)
     # lattice 1x2 from a start off its uniform cells: its NLP fails there (the retries reach it)
     fams = [lattice(1, 2), lattice(2, 1), lattice(2, 2), x_pattern(), path_family(("top",), "BL", "BR")]
-    monkeypatch.setattr(run, "_SOLVERS", {})
+    run.clear_solvers()
     r1 = ranking.rank(sc, families=fams, progress=False)
-    lean = dict(run._SOLVERS)
-    monkeypatch.setattr(run, "_SOLVERS", {fam.name: FamilySolver(fam) for fam in fams})  # checks everything
+    lean = run.solvers()
+    run.clear_solvers({fam.name: FamilySolver(fam) for fam in fams})  # checks everything
     r2 = ranking.rank(sc, families=fams, progress=False)
+    run.clear_solvers()  # the search's own solvers again for the tests that follow
     assert strip(r1.to_dict()) == strip(r2.to_dict())
     n_failed = 0
     # lattice 1x3: screened out of the ranking (no cells steep enough), its NLP fails: the search's

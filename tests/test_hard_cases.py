@@ -280,9 +280,9 @@ def test_repeated_runs_with_the_same_seed_are_identical(monkeypatch):
     a = FamilySolver(fam).solve(sc, multistart=3, seed=5)
     b = FamilySolver(fam).solve(sc, multistart=3, seed=5)
     assert np.array_equal(a.x, b.x) and a.dissipation == b.dissipation
-    monkeypatch.setattr(run, "_SOLVERS", {})
+    run.clear_solvers()
     r1 = rank(sc, max_cells=2, max_reflections=1, progress=False).to_dict()
-    monkeypatch.setattr(run, "_SOLVERS", {})  # the second run loads every compiled NLP from the disk cache
+    run.clear_solvers()  # the second run loads every compiled NLP from the disk cache
     r2 = rank(sc, max_cells=2, max_reflections=1, progress=False).to_dict()
     assert strip_times(r1) == strip_times(r2)
     l1 = layout_search(sc, (9, 9))

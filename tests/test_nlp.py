@@ -117,7 +117,7 @@ def test_one_solver_serves_a_sweep_with_warm_start():
         # optimum of the Lambda: symmetric by the mirror symmetry of the box
         assert prev.value("theta")[0] == pytest.approx(0.5, abs=1e-8)
         assert prev.dissipation == pytest.approx(theory.diagonal_dissipation(math.atan(2 * t), mu), rel=1e-9)
-    assert len(solver._nlps) == 1  # compiled once
+    assert solver.n_compiled == 1  # compiled once
 
 
 def test_vertices_running_into_corners_are_reported_and_handed_on():

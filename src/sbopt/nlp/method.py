@@ -122,6 +122,11 @@ class FamilySolver:
             self._proj[key] = Projection(self.family, reference, scene, red)
         return self._proj[key](scene, theta0)
 
+    @property
+    def n_compiled(self) -> int:
+        """How many NLPs (topology, mechanism, reduction) this solver has compiled or loaded."""
+        return len(self._nlps)
+
     def reduction_at(self, theta) -> Reduction | None:
         """The fixed points of the family's symmetries that ``theta`` has (None: no symmetry applies)."""
         fam = self.family

@@ -46,7 +46,7 @@ from sbopt.nlp import FamilySolver, OptimizationResult
 from sbopt.scene import Scene
 from sbopt.search.screen import steepness_verdict, topology_verdict
 
-__all__ = ["Outcome", "VERDICTS", "solve_families", "DEFAULT_RETRIES", "default_workers"]
+__all__ = ["Outcome", "VERDICTS", "solve_families", "DEFAULT_RETRIES", "default_workers", "solvers", "clear_solvers"]
 
 log = logging.getLogger("sbopt")
 
@@ -92,6 +92,18 @@ def default_workers() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
         return max(1, os.cpu_count() or 1)
+
+
+def solvers() -> dict[str, FamilySolver]:
+    """The compiled solvers this process keeps, by family name (a copy; most recently used last)."""
+    return dict(_SOLVERS)
+
+
+def clear_solvers(replace: dict[str, FamilySolver] | None = None) -> None:
+    """Forget this process's compiled solvers (as a new process would start), or put ``replace`` in
+    their place (a test's own solvers)."""
+    _SOLVERS.clear()
+    _SOLVERS.update(replace or {})
 
 
 def _solver(family: Family) -> FamilySolver:
