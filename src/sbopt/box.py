@@ -22,7 +22,7 @@ from __future__ import annotations
 
 __all__ = [
     "WALLS", "COMPRESSING_WALLS", "CONFINING_WALLS", "WALL_AXIS", "WALL_TANGENT_AXIS", "WALL_SHORT",
-    "CORNERS", "CORNER_UNIT", "TRANSFORMS", "GROUP", "WALL_MAP", "FLIP", "CORNER_MAP", "SLOPE_SIGN",
+    "CORNERS", "CORNER_UNIT", "LEAVE", "ARRIVE", "CORNER_LEAVE", "TRANSFORMS", "GROUP", "WALL_MAP", "FLIP", "CORNER_MAP", "SLOPE_SIGN",
     "transform_point", "wall_velocity", "wall_normal_velocity", "corner_jump",
 ]
 
@@ -37,6 +37,12 @@ WALL_SHORT = {"bottom": "B", "right": "R", "top": "T", "left": "L"}
 #: The corners, by the two walls that meet there, and their position in units of (Lx, Ly).
 CORNERS = {"BL": ("bottom", "left"), "BR": ("bottom", "right"), "TR": ("top", "right"), "TL": ("top", "left")}
 CORNER_UNIT = {"BL": (0, 0), "BR": (1, 0), "TR": (1, 1), "TL": (0, 1)}
+
+#: Direction signs ``(sx, sy)`` of a band: leaving each wall into the box, arriving at it, and leaving
+#: each corner (the reflecting paths' rule, ``families.paths.reflection_directions``; 0: either sign).
+LEAVE = {"bottom": (0, 1), "top": (0, -1), "left": (1, 0), "right": (-1, 0)}
+ARRIVE = {"bottom": (0, -1), "top": (0, 1), "left": (-1, 0), "right": (1, 0)}
+CORNER_LEAVE = {"BL": (1, 1), "BR": (-1, 1), "TL": (1, -1), "TR": (-1, -1)}
 
 #: The non-trivial elements of the box's symmetry group; ``GROUP`` adds the identity first.
 TRANSFORMS = ("mirror_x", "mirror_y", "half_turn")

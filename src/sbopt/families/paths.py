@@ -17,7 +17,10 @@ from typing import Iterator
 
 import numpy as np
 
+from sbopt.box import ARRIVE as _ARRIVE
+from sbopt.box import CORNER_LEAVE as _START
 from sbopt.box import CORNER_MAP, CORNER_UNIT as _CORNER_XY, CORNERS, GROUP, WALL_MAP, WALL_SHORT as _SHORT
+from sbopt.box import LEAVE as _LEAVE
 from sbopt.families.base import CORNER_MARGIN, Family, wall_point
 from sbopt.families.symmetry import path_symmetries
 
@@ -41,9 +44,6 @@ def _positions(walls, closed=True):
     return tuple(out)
 
 
-_LEAVE = {"bottom": (0, 1), "top": (0, -1), "left": (1, 0), "right": (-1, 0)}
-_ARRIVE = {"bottom": (0, -1), "top": (0, 1), "left": (-1, 0), "right": (1, 0)}
-_START = {"BL": (1, 1), "BR": (-1, 1), "TL": (1, -1), "TR": (-1, -1)}
 
 
 def _reflect(d, wall):
