@@ -188,9 +188,9 @@ def test_breaking_check_returns_a_lower_asymmetric_optimum():
     t_best = ts[int(np.argmin(es))]
     solver = FamilySolver(fam)
     pinned = Reduction(("mirror_x",), (), ((),), (0.3,))
-    res = solver._solve_from(sc, np.array([0.3]), None, pinned)
+    res = solver.solve_reduced(sc, [0.3], pinned)
     assert res.success and res.theta == pytest.approx([0.3])
-    out = solver._breaking_check(sc, res, pinned, np.random.default_rng(0))
+    out = solver.breaking_check(sc, res, pinned, seed=0)
     assert out.symmetry_check == "broken" and any("symmetry broken" in n for n in out.notes)
     assert out.theta[0] == pytest.approx(t_best, abs=0.01)
     assert out.dissipation == pytest.approx(min(es), abs=1e-4) and out.dissipation < res.dissipation

@@ -213,7 +213,7 @@ def run_compare(args) -> dict:
     out = compare_runs(entries, wall_friction=args.wall_friction, max_cells=args.max_cells,
                        max_reflections=args.max_reflections)
     if args.figure:
-        from sbopt.dem.figure import comparison_figure
+        from sbopt.plot.dem import comparison_figure
 
         fig = comparison_figure(entries, out)
         fig.savefig(args.figure, dpi=110)

@@ -122,6 +122,17 @@ class FamilySolver:
             self._proj[key] = Projection(self.family, reference, scene, red)
         return self._proj[key](scene, theta0)
 
+    def solve_reduced(self, scene: Scene, theta0, reduction: Reduction | None) -> OptimizationResult:
+        """One solve from ``theta0`` on the parameters that ``reduction`` leaves free (None: all), without
+        the symmetry-breaking check; :meth:`solve` is this plus the check and the multistart."""
+        return self._solve_from(scene, np.asarray(theta0, float), None, reduction)
+
+    def breaking_check(self, scene: Scene, result: OptimizationResult, reduction: Reduction,
+                       seed: int = 0) -> OptimizationResult:
+        """The symmetry-breaking check of a result on the fixed points of ``reduction`` (class docstring):
+        the full NLP from the result pushed off those points in a direction drawn with ``seed``."""
+        return self._breaking_check(scene, result, reduction, np.random.default_rng(seed))
+
     @property
     def n_compiled(self) -> int:
         """How many NLPs (topology, mechanism, reduction) this solver has compiled or loaded."""

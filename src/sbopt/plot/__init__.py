@@ -15,6 +15,7 @@ is never switched and the Figure a function returns is the cell's output. Save o
 | :func:`plot_intensity`, :func:`plot_correlation` | the detection: shear intensity map, C_I(alpha) |
 | :func:`plot_fit` | measured stress ratios, the fitted curve and the residuals |
 | :func:`plot_frictional_curve` | the X and the incomplete X of frictional walls against beta |
+| :func:`comparison_figure` | a DEM run against the theory: intensity map with the predicted pattern, s(strain) |
 """
 
 from sbopt.plot._base import FORMATS, save
@@ -23,8 +24,9 @@ from sbopt.plot.configuration import plot_configuration, quadrant_colour
 from sbopt.plot.detection import plot_correlation, plot_intensity
 from sbopt.plot.fit import plot_fit
 from sbopt.plot.friction import plot_frictional_curve
+from sbopt.plot.dem import comparison_figure
 from sbopt.plot.layout import plot_layout
 
 __all__ = ["FORMATS", "save", "plot_configuration", "quadrant_colour", "plot_stress_ratio_curve",
            "plot_class_dissipation", "plot_layout", "plot_intensity", "plot_correlation", "plot_fit",
-           "plot_frictional_curve"]
+           "plot_frictional_curve", "comparison_figure"]
