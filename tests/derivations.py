@@ -32,3 +32,15 @@ def strip_times(d):
     if isinstance(d, list):
         return [strip_times(v) for v in d]
     return d
+
+
+def cli_run(capsys, *argv):
+    """``sbopt ARGV`` in process: its exit code, stdout and stderr (argparse's own exit counts as a code)."""
+    from sbopt.cli import main
+
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:
+        code = exc.code
+    cap = capsys.readouterr()
+    return code, cap.out, cap.err

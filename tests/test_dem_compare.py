@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from derivations import cli_run
 
-from sbopt.cli import main
 
 DATA = Path(__file__).parent / "data"
 WALLS = DATA / "dem_walls_excerpt.txt"
@@ -25,13 +25,7 @@ FAST = ("--max-cells", "2", "--max-reflections", "1")
 COLS = "strain=eps_yy,sxx=sxx,syy=syy,step=step,xl=xl,xh=xh,yl=yl,yh=yh"
 
 
-def run(capsys, *argv):
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:
-        code = exc.code
-    cap = capsys.readouterr()
-    return code, cap.out, cap.err
+run = cli_run
 
 
 def test_user_files_json_contract_and_numbers(capsys):

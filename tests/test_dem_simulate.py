@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from derivations import cli_run
 
 from sbopt.cli import main
 from sbopt.dem import driver
@@ -21,13 +22,7 @@ needs_lammps = pytest.mark.skipif(not HAVE_LAMMPS, reason=f"LAMMPS not importabl
                                                           'install the extra: pip install -e ".[dem]"')
 
 
-def run(capsys, *argv):
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:
-        code = exc.code
-    cap = capsys.readouterr()
-    return code, cap.out, cap.err
+run = cli_run
 
 
 @pytest.fixture(scope="module")
