@@ -2,8 +2,8 @@
 
 It recognises the JSON of ``evaluate`` and ``optimize`` (the layout), ``layout`` (the
 mechanism), ``rank`` (its optimum), ``fit`` (data, fit and residuals) and a catalogue's
-``catalogue.json`` (its three figures). ``detect`` keeps no field in its JSON: draw its
-figures with ``sbopt detect ... --out DIR``.
+``catalogue.json`` (its three figures), a ``detect`` result (its C_I(alpha); the intensity map
+needs the fields: ``sbopt detect ... --out DIR``).
 """
 
 from __future__ import annotations
@@ -39,7 +39,10 @@ def kind_of(d) -> str:
     if "scene" in d and "bands" in d and "segments" in d:
         return "layout-evaluation"
     if "angle_deg" in d:
-        raise InputError("RESULT: a detect result keeps no field to draw; use sbopt detect FILE ... --out DIR")
+        if "correlation" not in d:
+            raise InputError("RESULT: this detect result keeps no correlation to draw (written by an older sbopt); "
+                             "use sbopt detect FILE ... --out DIR")
+        return "detect"
     raise InputError("RESULT: not a result of evaluate, optimize, layout, rank, fit or catalogue")
 
 
@@ -66,6 +69,10 @@ def run(args) -> dict:
             scene = Scene.from_dict(d["scene"])
             files.append(write_figure(plot.plot_configuration(Configuration.from_bands(scene.box, d["bands"]), scene),
                                       args, "configuration"))
+        elif kind == "detect":
+            from sbopt.plot.detection import plot_saved_correlation
+
+            files.append(write_figure(plot_saved_correlation(d), args, "correlation"))
         elif kind == "layout":
             scene = Scene.from_dict(d["scene"])
             files.append(write_figure(plot.plot_layout(_layout_result(d), scene), args, "layout"))

@@ -107,6 +107,9 @@ class DetectionResult:
         }
         if self.curve.n_samples > 1:
             out["sample_angles_deg"] = [r(a, 3) for a in self.sample_angles_deg]
+        # the folded C_I(alpha) itself, so that ``sbopt plot RESULT.json`` can draw a saved detection
+        out["correlation"] = {"angles_deg": [r(a, 3) for a in self.curve.folded_angles_deg],
+                              "values": [r(c, 8) for c in self.curve.folded_values]}
         out.update(self.info)
         return out
 

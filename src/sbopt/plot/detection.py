@@ -11,7 +11,7 @@ import numpy as np
 
 from sbopt.plot._base import new_axes
 
-__all__ = ["plot_intensity", "plot_correlation"]
+__all__ = ["plot_intensity", "plot_correlation", "plot_saved_correlation"]
 
 
 def plot_intensity(fields, ax=None, max_snapshots: int = 200, kernel: float = 0.0):
@@ -54,6 +54,26 @@ def plot_correlation(result, ax=None):
         quality = getattr(result, "quality", None)
         ax.plot(a, f.model(a), "-", label=f"fit: {f.angle_deg:.2f} $\\pm$ {result.angle_err_deg:.2f}$^\\circ$"
                 + (f" ({quality})" if quality else ""))
+    ax.set_xlabel(r"$\alpha$ (degrees, $\alpha$ and $180^\circ-\alpha$ folded)")
+    ax.set_ylabel(r"$C_I(\alpha, l)$")
+    ax.set_xlim(0, 90)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def plot_saved_correlation(d: dict, ax=None):
+    """``C_I(alpha)`` from a saved ``sbopt detect`` JSON (its ``correlation``), with the detected angle, its
+    2-sigma band and the verdict; returns the Figure."""
+    fig, ax = new_axes(ax, (5.5, 4.0))
+    c = d["correlation"]
+    ang = np.array([np.nan if a is None else a for a in c["angles_deg"]], float)
+    val = np.array([np.nan if v is None else v for v in c["values"]], float)
+    ax.plot(ang, val, "+", label=f"$C_I$, l = {d.get('segment')}")
+    a, e = d.get("angle_deg"), d.get("angle_err_deg")
+    if a is not None:
+        ax.axvline(a, color="C1", label=f"{a:.2f} $\\pm$ {e:.2f}$^\\circ$ ({d.get('quality')})")
+        if e is not None:
+            ax.axvspan(a - 2 * e, a + 2 * e, color="C1", alpha=0.15)
     ax.set_xlabel(r"$\alpha$ (degrees, $\alpha$ and $180^\circ-\alpha$ folded)")
     ax.set_ylabel(r"$C_I(\alpha, l)$")
     ax.set_xlim(0, 90)
