@@ -12,7 +12,6 @@ are the smallest members.
 
 from __future__ import annotations
 
-import itertools
 from typing import Iterator
 
 import numpy as np
