@@ -70,7 +70,6 @@ def test_sample_particles_interpolates():
 def test_end_to_end_from_the_core_model(q, r):
     # the core model's evaluation of a lattice (domain polygons and velocities) -> synthetic
     # field -> detector: the angle is the lattice angle atan((q/r) tan beta) (conventions)
-    from sbopt.configuration import Configuration
     from sbopt.detection.detect import detect
     from sbopt.detection.synthetic import domains_from_evaluation
     from sbopt.evaluate import evaluate

@@ -26,7 +26,7 @@ from sbopt.configuration import Configuration
 from sbopt.evaluate import evaluate
 from sbopt.families import diagonal as diagonal_family
 from sbopt.families import lattice as lattice_family
-from sbopt.families import path_family, x_pattern
+from sbopt.families import x_pattern
 from sbopt.layout import layout_search
 from sbopt.nlp import FamilySolver
 from sbopt.ranking import generate_families, rank

@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 
 from sbopt import theory
-from sbopt.errors import InputError
 from sbopt.layout import LayoutInfeasibleError, LayoutInputError, energy_stress_ratio, layout_search
 from sbopt.cli.layout import add_parser
 from sbopt.layout.convert import band_polylines, layout_to_configuration

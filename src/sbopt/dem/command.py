@@ -11,7 +11,6 @@ serially, on ``--workers N`` local processes, or on the Dask cluster at ``--sche
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from pathlib import Path
