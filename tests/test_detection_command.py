@@ -108,3 +108,17 @@ def test_subprocess_json_and_errors(diag_npz, tmp_path):
     p = _sub([str(bad), "--segment", "2"], tmp_path)
     assert p.returncode == 2 and p.stdout == ""
     assert len(p.stderr.strip().splitlines()) == 1 and "field.vx must be finite" in p.stderr
+
+
+def test_segment_and_kernel_out_of_range_on_a_streamed_dump_exit_2(capsys):
+    """Regression: a LAMMPS dump (streamed) with --segment 0 ended in a ZeroDivisionError (exit 1); the
+    range is now checked with the flags: exit 2, one line naming the flag, nothing on stdout."""
+    from pathlib import Path
+
+    from derivations import cli_run
+
+    dump = str(Path(__file__).parent / "data" / "lammps_excerpt.dump")
+    for argv in (["--segment", "0"], ["--segment", "-1"], ["--segment", "6", "--kernel", "-1"]):
+        code, out, err = cli_run(capsys, "detect", dump, *argv)
+        assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, argv
+        assert argv[-2] in err

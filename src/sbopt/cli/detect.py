@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sbopt.cli.validate import number
 from sbopt.detection.detect import DetectionResult, detect, detect_samples
 from sbopt.detection.dumps import iter_lammps_frames, iter_table_frames, sniff_format
 from sbopt.detection.fields import FieldError, VelocityField, is_grid_npz, load_field_npz
@@ -47,8 +48,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("file", nargs="+", help="input(s): gridded .npz (x, y, vx, vy), particle .npz/.csv, "
                    "LAMMPS/LIGGGHTS dump (plain or .gz), YADE/LIGGGHTS text table; several files: one sample each")
-    p.add_argument("--segment", type=float, required=True, help="segment length L (units of the data)")
-    p.add_argument("--kernel", type=float, default=None,
+    p.add_argument("--segment", type=number("--segment", low=0, strict_low=True), required=True,
+                   help="segment length L (> 0, units of the data)")
+    p.add_argument("--kernel", type=number("--kernel", low=0), default=None,
                    help="Gaussian smoothing width W (standard deviation, units of the data). Particles: the "
                    "coarse-graining kernel (default: the mean particle diameter). Grids: smoothing before "
                    "differentiation (default: chosen from the noise level; 0: none)")
