@@ -74,7 +74,7 @@ def test_run_on_lammps_excerpt(tmp_path):
 
 
 @pytest.mark.parametrize("argv, word", [
-    (["--segment", "0"], "segment must be a finite length > 0"),
+    # --segment <= 0 is refused by the flag itself (test_segment_and_kernel_out_of_range_...)
     (["--segment", "5"], "shorter than"),
     (["--segment", "0.25", "--snapshots", "5:9"], "empty"),
     (["--segment", "0.25", "--step", "7"], "step_deg"),
