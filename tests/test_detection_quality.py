@@ -127,7 +127,7 @@ def _bad_grid(tmp_path, x, name):
 
 
 @pytest.mark.parametrize("case, word", [
-    ("segment0", "segment must be a finite length > 0"),
+    ("segment0", "--segment must be a finite number > 0"),
     ("segment_long", "shorter than the grid span"),
     ("kernel_big", "--kernel must be"),
     ("nonmono", "field.x must be strictly increasing"),
