@@ -92,8 +92,8 @@ class OptimumClass:
 @dataclass(frozen=True)
 class Ranking:
     """Configurations best first, their classes, the optimum (unique? margin to the runner-up) and
-    the outcome of every family searched (``outcomes``: one :class:`sbopt.search.run.Outcome` each,
-    in the order of the families)."""
+    the outcome of every family searched (``outcomes``: one :meth:`sbopt.search.run.Outcome.to_dict`
+    each, in the order of the families, with ``verdict`` "optimal" or "alias" for the solved ones)."""
 
     scene: Scene
     configurations: tuple[RankedConfiguration, ...]
@@ -247,8 +247,7 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
     alias_names = {a for al in aliases for a in al}
     verdict = {o.family: ("alias" if o.family in alias_names else "optimal") if o.verdict == "solved" else o.verdict
                for o in outs}
-    outcomes = tuple({"family": o.family, "verdict": verdict[o.family], "reason": o.reason, "status": o.status,
-                      "attempts": o.attempts} for o in outs)
+    outcomes = tuple(dict(o.to_dict(), verdict=verdict[o.family]) for o in outs)
     base_e = {fam.name: res.dissipation for fam, res in solved}
     groups = group_classes([r.dissipation for _, r in solved], rtol, atol)
     class_of = {i: c for c, g in enumerate(groups) for i in g}

@@ -30,11 +30,12 @@ def x_pattern() -> Family:
 
 def _coincides(family: Family, theta) -> bool:
     """Does a segment of the pattern at ``theta`` coincide with a segment of its mirror image?"""
+    bands = family.build(list(theta), 1.0, 1.0)
     segs = set()
-    for band in family.build(list(theta), 1.0, 1.0):
+    for band in bands:
         for p, q in zip(band[:-1], band[1:]):
             segs.add(frozenset((tuple(np.round(p, 9)), tuple(np.round(q, 9)))))
-    for band in family.build(list(theta), 1.0, 1.0):
+    for band in bands:
         for p, q in zip(band[:-1], band[1:]):
             img = frozenset(((round(1.0 - float(p[0]), 9), round(float(p[1]), 9)),
                              (round(1.0 - float(q[0]), 9), round(float(q[1]), 9))))

@@ -256,14 +256,13 @@ class FamilySolver:
         if not ev.admissible:
             raise RuntimeError(f"{fam.name}: not kinematically admissible")
         mech, x0, notes = self._start(scene, reference, ev, th1, red)
-        x_start = x0
-        nlp = self._nlp(reference, mech, x0, scene_parameters(scene), red)
+        x_start, p_ref = x0, scene_parameters(scene)
+        nlp = self._nlp(reference, mech, x0, p_ref, red)
         if warm is not None and warm.x is not None and len(warm.x) == nlp.n_vars and warm.reduction == red:
             x0 = warm.x
         # a start that is not realizable (zero forces) rarely converges: measured at 4x4 lattices / 3
         # reflections, 42 of the 62 failures (most at 3 x 1000 iterations) and 4 of the 27 successes
         # (all within 68 iterations). Such a start gets one pass of at most UNREALIZABLE_START_ITER.
-        p_ref = scene_parameters(scene)
 
         def run(nlp):
             if ev.realizable:

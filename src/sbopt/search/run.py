@@ -11,7 +11,7 @@ For each family, in this order (the first that applies decides):
    NLP succeeded and the evaluator finds the layout at its optimum realizable.
 5. Otherwise up to ``retries`` further starts, random points of the family drawn with a seed
    fixed by ``seed`` and the family's name (so the outcome does not depend on the worker or the
-   order), each solved the same way; the best counts. When none does, the outcome is
+   order), each solved the same way; the first that succeeds counts. When none does, the outcome is
    ``"solver_failed"`` with the reason and IPOPT's status of every attempt: a family the
    search could not decide, not a proof that it is not realizable.
 
@@ -187,11 +187,9 @@ def _decide(family: Family, scene: Scene, retries: int, seed: int, screen: bool 
     starts = [None] + ([family.random_theta(rng) for _ in range(retries)] if family.n_params else [])
     best, reasons, statuses = None, [], []
     for k, th0 in enumerate(starts):
-        res, why, status = _attempt(family, scene, th0)
+        best, why, status = _attempt(family, scene, th0)
         statuses.append(status)
-        if res is not None:
-            if best is None or res.dissipation < best.dissipation:
-                best = res
+        if best is not None:
             break  # the first usable start decides; the retries exist for failures
         reasons.append(f"start {k + 1}: {why}")
         log.info("%s: %s (%s)", family.name, why, status)

@@ -119,8 +119,9 @@ def _linear_constraints(family: Family, free: np.ndarray):
     base = th0.copy()
     base[free] = 0.0
     rows, lo, hi = [], [], []
-    g0 = [float(g) for g, _, _ in family.constraints(list(base))]
-    for k, (_, l_, h_) in enumerate(family.constraints(list(base))):
+    at_base = family.constraints(list(base))
+    g0 = [float(g) for g, _, _ in at_base]
+    for k, (_, l_, h_) in enumerate(at_base):
         row = []
         for i in free:
             th = base.copy()
