@@ -76,22 +76,31 @@ def parse_range(text: str, name: str) -> np.ndarray:
     return np.linspace(parts[0], parts[1], int(parts[2]))
 
 
-def _rank_task(scene_dict: dict, max_cells: int, max_reflections: int) -> dict:
+def _rank_task(scene_dict: dict, max_cells: int, max_reflections: int, space: str = "paper",
+               grid: int | None = None) -> dict:
     return rank(Scene.from_dict(scene_dict), max_cells=max_cells, max_reflections=max_reflections,
-                progress=False).to_dict()
+                progress=False, space=space, grid=grid).to_dict()
 
 
 def sweep(base: Scene, aspects: Sequence[float], mus: Sequence[float] | None = None,
           wall_frictions: Sequence[float] | None = None, max_cells: int = 3, max_reflections: int = 2,
-          workers: int | None = None, scheduler: str | None = None, progress: bool = True) -> Catalogue:
-    """Rank every combination of aspect ratio, ``mu`` and ``mu_w`` (defaults: those of ``base``)."""
+          workers: int | None = None, scheduler: str | None = None, progress: bool = True,
+          space: str = "paper", grid: int | None = None) -> Catalogue:
+    """Rank every combination of aspect ratio, ``mu`` and ``mu_w`` (defaults: those of ``base``), each in
+    the searched ``space`` with the layout-LP candidate on ``grid`` (:func:`sbopt.ranking.rank`)."""
+    from sbopt.search.generate import check_space
+    from sbopt.search.grid import check_grid
+
+    check_space(space)
+    if grid is not None:
+        check_grid(grid)
     scenes = [base.replace(aspect=float(a), mu=float(m), wall_friction=float(w))
               for m in (mus if mus is not None else [base.mu])
               for w in (wall_frictions if wall_frictions is not None else [base.wall_friction])
               for a in aspects]
     if not scenes:
         raise InputError("the sweep has no scenes (empty aspect range)")
-    args = [(s.to_dict(), max_cells, max_reflections) for s in scenes]
+    args = [(s.to_dict(), max_cells, max_reflections, space, grid) for s in scenes]
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -123,7 +132,8 @@ def sweep(base: Scene, aspects: Sequence[float], mus: Sequence[float] | None = N
                     bar.update()
     if bar:
         bar.close()
-    settings = {"max_cells": max_cells, "max_reflections": max_reflections, "base": base.to_dict(),
+    settings = {"max_cells": max_cells, "max_reflections": max_reflections, "space": space, "grid": grid,
+                "base": base.to_dict(),
                 "engine": "dask" if scheduler else ("serial" if workers == 1 else "processes")}
     return Catalogue(tuple(Ranking.from_dict(r) for r in results), settings)
 

@@ -61,20 +61,27 @@ class RankedConfiguration:
     nlp: dict = field(default_factory=dict)
     aliases: tuple[str, ...] = ()
     flat_params: tuple[str, ...] = ()
+    bands: tuple = ()
 
     def to_dict(self) -> dict[str, Any]:
         return {"family": self.family, "spec": self.spec, "label": self.label, "params": list(self.params),
                 "angles_deg": list(self.angles_deg), "dissipation": self.dissipation,
                 "stress_ratio": self.stress_ratio, "realizable": self.realizable, "class": self.class_id,
                 "degenerate": self.degenerate, "nlp": self.nlp, "aliases": list(self.aliases),
-                "flat_params": list(self.flat_params)}
+                "flat_params": list(self.flat_params), "bands": [[list(p) for p in b] for b in self.bands]}
+
+    def layout(self, scene: Scene) -> dict[str, Any]:
+        """The layout JSON (``{"scene", "bands"}``) of this optimum: ``sbopt evaluate`` and ``sbopt
+        optimize`` read it as it is."""
+        return {"scene": scene.to_dict(), "bands": [[list(p) for p in b] for b in self.bands]}
 
     @classmethod
     def from_dict(cls, d) -> "RankedConfiguration":
         return cls(d["family"], d["spec"], d["label"], tuple(d["params"]), tuple(d["angles_deg"]),
                    float(d["dissipation"]), float(d["stress_ratio"]), bool(d["realizable"]), int(d["class"]),
                    bool(d.get("degenerate", False)), dict(d.get("nlp", {})), tuple(d.get("aliases", ())),
-                   tuple(d.get("flat_params", ())))
+                   tuple(d.get("flat_params", ())),
+                   tuple(tuple(tuple(float(c) for c in p) for p in b) for b in d.get("bands", ())))
 
 
 @dataclass(frozen=True)
@@ -229,22 +236,65 @@ def _nlp_summary(fam: Family, res: OptimizationResult, base_e: dict, rtol: float
     return out
 
 
+def _bands(res: OptimizationResult) -> tuple:
+    """The polylines of the layout a result stands for (the smaller layout of a degenerate one)."""
+    cfg = res.configuration
+    if res.degenerate and res.boundary is not None and res.boundary[1].realizable:
+        cfg = res.boundary[0]
+    if cfg is None:
+        return ()
+    return tuple(tuple((float(x), float(y)) for x, y in band) for band in cfg.bands)
+
+
+def _space_text(space: str, fams, families, max_cells, max_reflections, grid: int) -> str:
+    if families is not None:
+        return f"the {len(fams)} given families" + (f" and the {grid} x {grid} grid layout" if grid else "")
+    text = (f"the paper's class up to {max_cells} x {max_cells} lattices and {max_reflections} reflections "
+            f"({len(fams)} families")
+    if space == "branched":
+        n_br = sum(1 for f in fams if f.kind == "branched")
+        text = text.replace("the paper's class", "the paper's class and the branched templates")
+        text += f", {n_br} of them branched" + (f", and the polished {grid} x {grid} grid layout" if grid else "")
+    return text + ")"
+
+
 def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: Iterable[Family] | None = None,
          rtol: float = RTOL, atol: float = ATOL, progress: bool = True, workers: int | None = 1,
-         retries: int = DEFAULT_RETRIES, seed: int = 0, screen: bool = True) -> Ranking:
+         retries: int = DEFAULT_RETRIES, seed: int = 0, screen: bool = True, space: str = "paper",
+         grid: int | None = None) -> Ranking:
     """Rank the optimal configurations of every family for ``scene`` (see the module docstring).
 
     ``workers``: processes for the search (None: all cores); the result is the same for any number.
     ``retries`` and ``seed``: further starts of a family whose NLP fails (:mod:`sbopt.search.run`);
     ``screen=False`` skips the exact screens (every family goes to the NLP). Every family's outcome
     is in ``Ranking.outcomes``.
+
+    ``space``: ``"paper"`` (the paper's class) or ``"branched"`` (also the branched templates and the
+    layout LP's polished grid mechanism as a candidate, :mod:`sbopt.search.grid`);
+    ``optimum["space"]`` names it and ``optimum["unique"]`` refers to it. ``grid``: the candidate's
+    grid nodes per side (None: :data:`sbopt.search.grid.DEFAULT_GRID` in the branched space, none in
+    the paper's; 0: none). In the paper's space a grid is a check only: ``optimum["global_check"]``
+    says whether the grid layout beats the best family, and the note says so when it does.
     """
-    fams = generate_families(max_cells, max_reflections) if families is None else list(families)
+    from sbopt.search.generate import check_space
+    from sbopt.search.grid import DEFAULT_GRID, check_grid, global_check, grid_outcome
+
+    check_space(space)
+    grid = check_grid((DEFAULT_GRID if space == "branched" else 0) if grid is None else grid)
+    fams = generate_families(max_cells, max_reflections, space=space) if families is None else list(families)
     outs = solve_families(scene, fams, workers=workers, progress=progress, retries=retries, seed=seed, screen=screen)
-    solved = sorted(((f, o.result) for f, o in zip(fams, outs) if o.verdict == "solved"),
-                    key=lambda fr: (fr[1].dissipation, fr[0].name))
+    grid_oc = grid_fam = None
+    if grid:
+        grid_oc, grid_fam = grid_outcome(scene, grid)
+    solved = [(f, o.result) for f, o in zip(fams, outs) if o.verdict == "solved"]
+    if grid_oc is not None and grid_oc.verdict == "solved" and space == "branched":
+        solved.append((grid_fam, grid_oc.result))
+    solved = sorted(solved, key=lambda fr: (fr[1].dissipation, fr[0].name))
+    best_family = min((r.stress_ratio for f, r in solved if f.kind != "layout-lp"), default=None)
     solved, aliases = _dedupe(solved)
     alias_names = {a for al in aliases for a in al}
+    if grid_oc is not None and space == "branched":
+        outs = list(outs) + [grid_oc]
     verdict = {o.family: ("alias" if o.family in alias_names else "optimal") if o.verdict == "solved" else o.verdict
                for o in outs}
     outcomes = tuple(dict(o.to_dict(), verdict=verdict[o.family]) for o in outs)
@@ -252,15 +302,15 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
     groups = group_classes([r.dissipation for _, r in solved], rtol, atol)
     class_of = {i: c for c, g in enumerate(groups) for i in g}
     flat = {i: flat_parameters(solved[i][0], solved[i][1].theta, scene, solved[i][1].dissipation, rtol=rtol, atol=atol)
-            for i in (groups[0] if groups else [])}
+            for i in (groups[0] if groups else []) if solved[i][0].kind != "layout-lp"}
     confs = tuple(
         RankedConfiguration(
-            family=fam.name, spec=family_spec(fam), label=fam.label(res.theta),
+            family=fam.name, spec=family_spec(fam), label=fam.label(res.theta) if fam.kind != "layout-lp" else fam.name,
             params=tuple(float(t) for t in res.theta), angles_deg=tuple(float(np.degrees(a)) for a in res.angles),
             dissipation=float(res.dissipation), stress_ratio=float(res.stress_ratio),
             realizable=bool(res.check.realizable), class_id=class_of[i], degenerate=res.degenerate,
             nlp=_nlp_summary(fam, res, base_e, rtol, atol),
-            aliases=tuple(aliases[i]), flat_params=flat.get(i, ()),
+            aliases=tuple(aliases[i]), flat_params=flat.get(i, ()), bands=_bands(res),
         )
         for i, (fam, res) in enumerate(solved)
     )
@@ -269,26 +319,37 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
                      float(np.mean([confs[i].stress_ratio for i in g])), tuple(g))
         for c, g in enumerate(groups)
     )
-    space = (f"the paper's class up to {max_cells} x {max_cells} lattices and {max_reflections} reflections "
-             f"({len(fams)} families)" if families is None else f"the {len(fams)} given families")
+    optimum = _optimum(confs, classes, outcomes, fams, space,
+                       _space_text(space, fams, families, max_cells, max_reflections, grid))
+    if grid_oc is not None:
+        check = global_check(grid_oc, best_family, rtol, atol)
+        optimum["global_check"] = check
+        if check["below_best"]:
+            optimum["note"] = ((optimum.get("note", "") + " ") if optimum.get("note") else "") + (
+                f"the {check['grid']} grid layout is below the best family: "
+                + ("it is the optimum of this space" if space == "branched" else
+                   "the paper-class optimum is not the global one (rank with space='branched')"))
+    limits = {"max_cells": max_cells, "max_reflections": max_reflections, "rtol": rtol, "atol": atol,
+              "families": len(fams), "retries": retries, "seed": seed, "space": space, "grid": grid}
+    return Ranking(scene, confs, classes, optimum, limits, outcomes)
+
+
+def _optimum(confs, classes, outcomes, fams, space: str, text: str) -> dict:
+    """The optimum: its class, whether it is unique in the searched space, the margin to the runner-up."""
     if classes:
         margin = classes[1].dissipation - classes[0].dissipation if len(classes) > 1 else None
         best = classes[0].members
-        optimum = {"unique": len(best) == 1 and not confs[best[0]].flat_params, "margin": margin, "class": 0,
-                   "labels": [confs[i].label for i in best],
-                   "flat_params": {confs[i].label: list(confs[i].flat_params) for i in best if confs[i].flat_params},
-                   "space": space}
-    else:
-        counts = {v: sum(1 for o in outcomes if o["verdict"] == v) for v in VERDICTS}
-        # a result, not an error: say so instead of returning an empty list silently
-        optimum = {"unique": False, "margin": None, "class": None, "labels": [], "space": space,
-                   "note": f"no realizable optimum among the {len(fams)} families: {counts['not_admissible']} not "
-                           f"admissible, {counts['not_realizable']} not realizable, {counts['solver_failed']} "
-                           "failed in the solver (a common cause: a box too flat for bands steeper than "
-                           "phi = atan(mu))"}
-    limits = {"max_cells": max_cells, "max_reflections": max_reflections, "rtol": rtol, "atol": atol,
-              "families": len(fams), "retries": retries, "seed": seed}
-    return Ranking(scene, confs, classes, optimum, limits, outcomes)
+        return {"unique": len(best) == 1 and not confs[best[0]].flat_params, "margin": margin, "class": 0,
+                "labels": [confs[i].label for i in best],
+                "flat_params": {confs[i].label: list(confs[i].flat_params) for i in best if confs[i].flat_params},
+                "space": space, "space_description": text}
+    counts = {v: sum(1 for o in outcomes if o["verdict"] == v) for v in VERDICTS}
+    # a result, not an error: say so instead of returning an empty list silently
+    return {"unique": False, "margin": None, "class": None, "labels": [], "space": space, "space_description": text,
+            "note": f"no realizable optimum among the {len(fams)} families: {counts['not_admissible']} not "
+                    f"admissible, {counts['not_realizable']} not realizable, {counts['solver_failed']} "
+                    "failed in the solver (a common cause: a box too flat for bands steeper than "
+                    "phi = atan(mu))"}
 
 
 def lattice_gap(scene: Scene, max_cells: Sequence[int], progress: bool = False) -> list[dict]:

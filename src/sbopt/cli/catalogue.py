@@ -22,6 +22,10 @@ def add_parser(sub):
     c.add_argument("--no-figures", action="store_true", help="write only catalogue.json and summary.csv")
     c.add_argument("--max-cells", type=integer("--max-cells", low=0), default=3)
     c.add_argument("--max-reflections", type=integer("--max-reflections", low=0), default=2)
+    c.add_argument("--space", choices=("paper", "branched"), default="paper",
+                   help="the layouts searched at each point (see 'sbopt rank --space'; default paper)")
+    c.add_argument("--grid", type=integer("--grid", low=0, high=41), default=None,
+                   help="grid nodes per side of the layout-LP candidate (see 'sbopt rank --grid')")
     c.add_argument("--workers", type=integer("--workers", low=1), default=None,
                    help="local processes, >= 1 (default: all cores; 1: serial)")
     c.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
@@ -57,7 +61,8 @@ def run(args) -> dict:
     mws = parse_range(args.wall_friction_range, "--wall-friction-range") if args.wall_friction_range else None
     out = output_dir(args.out)  # before the sweep: no work thrown away on an unwritable --out
     cat = sweep(base, aspects, mus, mws, max_cells=args.max_cells, max_reflections=args.max_reflections,
-                workers=args.workers, scheduler=args.scheduler, progress=progress_enabled(args))
+                workers=args.workers, scheduler=args.scheduler, progress=progress_enabled(args),
+                space=args.space, grid=args.grid)
     paths = write_catalogue(cat, out, figures=False)
     if not args.no_figures:
         paths.update(_figures(cat, args))

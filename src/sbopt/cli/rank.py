@@ -22,6 +22,12 @@ def add_parser(sub):
                    help="lattices q x r with q, r <= N (default 4; the largest allowed is checked before any work)")
     r.add_argument("--max-reflections", type=integer("--max-reflections", low=0), default=3,
                    help="reflecting paths with up to K reflections, i.e. vertices on walls (default 3)")
+    r.add_argument("--space", choices=("paper", "branched"), default="paper",
+                   help="the layouts searched: the paper's class (default), or also the branched templates and "
+                        "the layout LP's polished grid mechanism (docs/frictional-optimum.md)")
+    r.add_argument("--grid", type=integer("--grid", low=0, high=41), default=None,
+                   help="grid nodes per side of the layout-LP candidate, 0 or 2..41 (default 11 with --space "
+                        "branched, 0 = none with --space paper; there it is a global check only)")
     r.add_argument("--top", type=integer("--top", low=1), default=None, help="print only the best N configurations")
     r.add_argument("--workers", type=integer("--workers", low=1), default=None,
                    help="processes, >= 1 (default: all cores; 1: serial)")
@@ -51,6 +57,8 @@ def run(args) -> dict:
         if v > top:
             raise InputError(f"{flag} must be <= {top}, got {v}")
     check_size(args.max_cells, args.max_reflections)
+    if args.grid == 1:
+        raise InputError("--grid must be 0 (none) or in 2..41, got 1")
     workers = default_workers() if args.workers is None else args.workers
     check_memory(estimate_memory(args.max_cells, workers), f"rank --max-cells {args.max_cells} with {workers} "
                  "process(es)", "lower --max-cells or --workers")
@@ -59,7 +67,8 @@ def run(args) -> dict:
 
         cache.disable()
     r = rank(scene_from_args(args), max_cells=args.max_cells, max_reflections=args.max_reflections,
-             progress=progress_enabled(args), workers=args.workers, retries=args.retries, seed=args.seed)
+             progress=progress_enabled(args), workers=args.workers, retries=args.retries, seed=args.seed,
+             space=args.space, grid=args.grid)
     out = r.to_dict(top=args.top)
     if args.top is not None:  # members point only at configurations that are printed
         for c in out["classes"]:

@@ -37,6 +37,10 @@ def family_spec(family: Family) -> dict[str, Any]:
         return {"kind": "diagonal", "rising": bool(meta.get("rising", True))}
     if family.kind == "mirrored":
         return {"kind": "mirrored", "base": family_spec(meta["base"])}
+    if family.kind == "branched":
+        return {"kind": "branched", "template": meta["template"]}
+    if family.kind == "layout-lp":  # scene-specific: rebuilt by sbopt.search.grid.grid_outcome, not here
+        return {"kind": "layout-lp", "grid": int(meta["grid"])}
     raise InputError(f"family {family.name!r} of kind {family.kind!r} has no plain-data form")
 
 
@@ -54,6 +58,13 @@ def family_from_spec(spec: Mapping[str, Any]) -> Family:
             return diagonal(bool(spec.get("rising", True)))
         if kind == "mirrored":
             return mirrored(family_from_spec(spec["base"]))
+        if kind == "branched":
+            from sbopt.families.branched import branched_family
+
+            return branched_family(str(spec["template"]))
+        if kind == "layout-lp":
+            raise InputError("a layout-lp family depends on its scene: rebuild it with "
+                             "sbopt.search.grid.grid_outcome(scene, grid)")
     except (KeyError, TypeError, ValueError) as exc:
         raise InputError(f"invalid family spec {dict(spec)!r}: {exc}") from None
-    raise InputError(f"unknown family kind {spec.get('kind')!r}; known: lattice, path, x, diagonal, mirrored")
+    raise InputError(f"unknown family kind {spec.get('kind')!r}; known: lattice, path, x, diagonal, mirrored, branched")

@@ -1,14 +1,22 @@
-"""The families a ranking searches: the paper's class of layouts up to given limits.
+"""The families a ranking searches: the paper's class of layouts up to given limits, or more.
 
-The diagonal, the X, every q x r lattice with ``q, r <= max_cells``, the reflecting paths with up to
-``max_reflections`` vertices on walls (deduplicated under the box's symmetries,
-:func:`sbopt.families.reflecting_paths`) and each open path with its mirror image.
+Two spaces (:data:`SPACES`):
+
+* ``"paper"``: the diagonal, the X, every q x r lattice with ``q, r <= max_cells``, the reflecting
+  paths with up to ``max_reflections`` vertices on walls (deduplicated under the box's symmetries,
+  :func:`sbopt.families.reflecting_paths`) and each open path with its mirror image. Bands do not
+  split or merge and every vertex lies on a wall (the paper's class).
+* ``"branched"``: the paper's class and the branched templates of
+  :mod:`sbopt.families.branched` (junctions inside the box). The ranking adds the layout LP's
+  polished grid mechanism as a candidate (:mod:`sbopt.search.grid`).
 
 >>> fams = generate_families(2, 1)
 >>> [f.name for f in fams][:6]
 ['X', 'lattice 1x1', 'lattice 1x2', 'lattice 2x1', 'lattice 2x2', 'path BL-TR']
 >>> estimate_families(8, 6)
 229
+>>> estimate_families(8, 6, space="branched") - estimate_families(8, 6)   # the templates
+5
 """
 
 from __future__ import annotations
@@ -16,7 +24,18 @@ from __future__ import annotations
 from sbopt.errors import InputError
 from sbopt.families import Family, diagonal, lattice, mirrored, reflecting_paths, x_pattern
 
-__all__ = ["generate_families", "estimate_families", "estimate_memory", "check_size", "PATH_COUNTS", "MAX_CELLS", "MAX_REFLECTIONS"]
+__all__ = ["generate_families", "estimate_families", "estimate_memory", "check_size", "check_space", "PATH_COUNTS",
+           "MAX_CELLS", "MAX_REFLECTIONS", "SPACES"]
+
+#: The searchable spaces of layouts, smallest first (module docstring).
+SPACES = ("paper", "branched")
+
+
+def check_space(space) -> str:
+    """``space`` if it is one of :data:`SPACES`, else ``InputError`` naming them."""
+    if space not in SPACES:
+        raise InputError(f"space must be one of {list(SPACES)}, got {space!r}")
+    return space
 
 
 def _check_limits(max_cells, max_reflections) -> None:
@@ -35,9 +54,12 @@ def check_size(max_cells, max_reflections) -> int:
     return n
 
 
-def generate_families(max_cells: int = 4, max_reflections: int = 3, mirrors: bool = True) -> list[Family]:
+def generate_families(max_cells: int = 4, max_reflections: int = 3, mirrors: bool = True,
+                      space: str = "paper") -> list[Family]:
     """The diagonal, the X, every q x r lattice with q, r <= max_cells, the reflecting paths up to
-    ``max_reflections`` and (``mirrors``) each open path with its mirror image."""
+    ``max_reflections`` and (``mirrors``) each open path with its mirror image; with
+    ``space="branched"`` also every branched template (:func:`sbopt.families.branched.branched_families`)."""
+    check_space(space)
     check_size(max_cells, max_reflections)
     fams: list[Family] = [x_pattern()]
     fams += [lattice(q, r) for q in range(1, max_cells + 1) for r in range(1, max_cells + 1)]
@@ -47,6 +69,10 @@ def generate_families(max_cells: int = 4, max_reflections: int = 3, mirrors: boo
         fams += [mirrored(p) for p in paths if dict(p.meta).get("start") is not None and p.n_params]
     if not any(f.kind == "diagonal" for f in fams):  # pragma: no cover - paths include it
         fams.append(diagonal())
+    if space == "branched":
+        from sbopt.families.branched import branched_families
+
+        fams += branched_families()
     return fams
 
 
@@ -68,11 +94,17 @@ def estimate_memory(max_cells: int, workers: int) -> float:
     return per * 2**20 * max(1, int(workers))
 
 
-def estimate_families(max_cells: int, max_reflections: int, mirrors: bool = True) -> int:
+def estimate_families(max_cells: int, max_reflections: int, mirrors: bool = True, space: str = "paper") -> int:
     """How many families :func:`generate_families` makes, without building them."""
+    check_space(space)
     _check_limits(max_cells, max_reflections)
     if max_reflections > MAX_REFLECTIONS:
         raise InputError(f"max_reflections must be <= {MAX_REFLECTIONS} (about 2x more paths per reflection: "
                          f"{PATH_COUNTS[MAX_REFLECTIONS][0]} at {MAX_REFLECTIONS}), got {max_reflections}")
     n_paths, n_open = PATH_COUNTS[int(max_reflections)]
-    return 2 + int(max_cells) ** 2 + n_paths + (n_open if mirrors else 0)  # X, diagonal, lattices, paths, mirrors
+    n = 2 + int(max_cells) ** 2 + n_paths + (n_open if mirrors else 0)  # X, diagonal, lattices, paths, mirrors
+    if space == "branched":
+        from sbopt.families.branched import TEMPLATES
+
+        n += len(TEMPLATES)
+    return n

@@ -223,7 +223,7 @@ def solve_families(scene: Scene, families: Sequence[Family], workers: int | None
     specs = []
     for i, fam in enumerate(fams):
         try:
-            specs.append((i, family_spec(fam)))
+            specs.append((i, family_spec(fam) if fam.kind != "layout-lp" else None))
         except Exception:  # noqa: BLE001 - no plain-data form: solved here
             specs.append((i, None))
     remote = [(i, s) for i, s in specs if s is not None] if workers > 1 and len(fams) > 1 else []

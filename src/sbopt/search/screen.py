@@ -22,7 +22,9 @@ Two tests, each a proof, not a heuristic; a family that passes both goes to the 
   that can change sign, a set of linear inequalities ``s dy - mu |dx| >= t`` in the parameters,
   with the family's bounds and (affine) constraints. One LP per sign choice maximises the margin
   ``t``; if no choice reaches ``t > 0``, the verdict is "not realizable". Families whose
-  directions are not affine get no verdict (None), never a guess.
+  directions are not affine get no verdict (None), never a guess. Nor do families outside the
+  paper's class (branched ones, user layouts): there a segment that does not slide may end at a
+  junction, so the argument does not hold.
 
 Examples
 --------
@@ -50,11 +52,13 @@ from sbopt.lp import LP
 from sbopt.lp import solve as solve_lp
 from sbopt.scene import Box, Scene
 
-__all__ = ["topology_verdict", "steepness_verdict", "segment_directions", "MAX_SIGN_CHOICES"]
+__all__ = ["topology_verdict", "steepness_verdict", "segment_directions", "MAX_SIGN_CHOICES", "PAPER_KINDS"]
 
 #: The steepness test enumerates the signs of the ``dy`` that can change sign; beyond this many
 #: choices it gives no verdict (the NLP decides).
 MAX_SIGN_CHOICES = 256
+#: The kinds of family in the paper's class, where every segment of a realizable layout slides.
+PAPER_KINDS = ("diagonal", "x", "lattice", "path", "mirrored")
 
 _UNIT = Box(1.0, 1.0)
 
@@ -152,6 +156,8 @@ def _dy_signs(family: Family):
 def steepness_verdict(family: Family, scene: Scene) -> str | None:
     """Why no parameter vector of ``family`` makes every segment steeper than ``phi`` in ``scene``
     (then it is not realizable), or None (some does, or the test does not apply)."""
+    if family.kind not in PAPER_KINDS:
+        return None  # the argument needs the paper's class (module docstring)
     Lx, Ly, mu = scene.box.width, scene.box.height, scene.mu
     n = family.n_params
     slope_free = set(dict(family.meta).get("slope_free", ()))
