@@ -1,0 +1,84 @@
+"""Write docs/figures/frictional-optimum.{csv,png} and print the table of docs/frictional-optimum.md.
+
+For the paper's frictional scene (mu = 0.226, mu_w = 0.12) at 16 aspect ratios from 0.3 to 3, the
+ranking's best configuration in the paper's space and in the branched space (same limits: lattices
+q, r <= 3, paths up to 2 reflections; the branched space adds the templates and the polished
+11 x 11 grid layout), next to the X and incomplete-X curves. For each best, the evaluator at its
+bands gives the largest wall slip (the paper: the X is the only configuration without wall slip).
+
+    PYTHONPATH=src nice python benchmarks/frictional_optimum.py
+"""
+
+import csv
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from sbopt.configuration import Configuration
+from sbopt.evaluate import evaluate
+from sbopt.plot.friction import frictional_curves, plot_frictional_curve
+from sbopt.ranking import rank
+from sbopt.scene import Scene
+
+ROOT = Path(__file__).parents[1]
+MU, MU_W = 0.226, 0.12
+LIMITS = {"max_cells": 3, "max_reflections": 2}
+
+
+def wall_slip(scene: Scene, bands) -> float:
+    """The largest |slip| of a wall contact of the layout (the evaluator)."""
+    ev = evaluate(scene, Configuration.from_bands(scene.box, bands))
+    slips = [] if ev.contact_slip is None else np.abs(ev.contact_slip)
+    return float(np.max(slips)) if len(slips) else 0.0
+
+
+def main(n: int = 16) -> None:
+    rows = []
+    for t in np.linspace(0.3, 3.0, n):
+        sc = Scene.from_aspect(float(t), MU, wall_friction=MU_W)
+        row = {"aspect": float(t), "beta_deg": math.degrees(math.atan(t))}
+        for space in ("paper", "branched"):
+            t0 = time.perf_counter()
+            r = rank(sc, progress=False, workers=2, space=space, **LIMITS)
+            best = r.configurations[0]
+            row[f"{space}_best"] = best.family
+            row[f"{space}_s"] = best.stress_ratio
+            row[f"{space}_unique"] = bool(r.optimum["unique"])
+            row[f"{space}_margin"] = r.optimum["margin"]
+            row[f"{space}_wall_slip"] = wall_slip(sc, best.bands)
+            row[f"{space}_time_s"] = time.perf_counter() - t0
+            if space == "branched":
+                g = r.optimum.get("global_check", {})
+                row["grid_s"] = g.get("grid_stress_ratio")
+                row["grid_below_best_family"] = g.get("below_best")
+        rows.append(row)
+        print(f"{t:.3f} paper {row['paper_best']} {row['paper_s']:.6f} | branched {row['branched_best']} "
+              f"{row['branched_s']:.6f} ({row['paper_time_s']:.0f} s + {row['branched_time_s']:.0f} s)",
+              file=sys.stderr, flush=True)
+    curves = frictional_curves(MU, MU_W, (0.3, 3.0), 60)
+    out = ROOT / "docs" / "figures"
+    with open(out / "frictional-optimum.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    best = [(r["aspect"], r["paper_s"], "paper space") for r in rows]
+    best += [(r["aspect"], r["branched_s"], "branched space") for r in rows]
+    fig = plot_frictional_curve(MU, MU_W, best=best, curves=curves)
+    fig.axes[0].set_title("Frictional walls: the best s in each space, the X and the incomplete X", fontsize=10)
+    fig.savefig(out / "frictional-optimum.png", dpi=120)
+    print("| tan(beta) | paper: best | s | unique | wall slip | branched: best | s | unique | wall slip | 11x11 grid s |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        g = "-" if r["grid_s"] is None else f"{r['grid_s']:.5f}"
+        print(f"| {r['aspect']:.3f} | {r['paper_best']} | {r['paper_s']:.5f} | {'yes' if r['paper_unique'] else 'no'} | "
+              f"{r['paper_wall_slip']:.2g} | {r['branched_best']} | {r['branched_s']:.5f} | "
+              f"{'yes' if r['branched_unique'] else 'no'} | {r['branched_wall_slip']:.2g} | {g} |")
+    total = sum(r["paper_time_s"] + r["branched_time_s"] for r in rows)
+    print(f"\n{len(rows)} aspect ratios, {total:.0f} s in all")
+
+
+if __name__ == "__main__":
+    main()
