@@ -233,25 +233,50 @@ class Configuration:
                        alpha=s.alpha, p=s.p, q=s.q, slope=s.slope_sign)
         return g
 
-    def canonical_key(self, symmetric: bool = True) -> str:
+    def canonical_key(self, symmetric: bool = True, sliding: Sequence[bool] | None = None) -> str:
         """A key equal for isomorphic layouts (Weisfeiler-Lehman hash of the labelled graph).
 
         Domains are labelled by the walls they touch and segments by the sign of their
         slope. With ``symmetric=True`` the key is the least over the box's symmetry
         group (the two mirror axes and the half turn), so mirror images share a key.
+
+        ``sliding`` (one flag per segment): the key of the mechanism's *skeleton* instead. A
+        segment that does not slide is no band of the mechanism: the domains it separates move as
+        one block, so they are merged, and each pair of blocks is labelled by the set of slope
+        signs of the sliding segments between them (a band cut into pieces by the junctions of
+        non-sliding segments counts once). A branched layout whose extra segments do not slide
+        then has the key of the layout it moves like (the X with lenses that do not slide: the X).
         """
+        parent = list(range(len(self.domains)))
+
+        def root(i: int) -> int:
+            while parent[i] != i:
+                parent[i] = parent[parent[i]]
+                i = parent[i]
+            return i
+
+        if sliding is not None:
+            for seg, moves in zip(self.segments, sliding):
+                if not moves:
+                    parent[root(seg.a)] = root(seg.b)
         maps = [(WALL_MAP[g], SLOPE_SIGN[g]) for g in (GROUP if symmetric else GROUP[:1])]
         keys = []
         for wmap, slope in maps:
             g = nx.Graph()
+            walls: dict[int, set] = {}
             for d in self.domains:
-                g.add_node(d.index, label=",".join(sorted(wmap.get(w, w) for w in d.walls)))
-            # MultiGraph -> Graph with the multiset of slopes as edge label
+                walls.setdefault(root(d.index), set()).update(wmap.get(w, w) for w in d.walls)
+            for r, ws in walls.items():
+                g.add_node(r, label=",".join(sorted(ws)))
+            # MultiGraph -> Graph with the multiset (the set, for a skeleton) of slopes as edge label
             lab: dict[tuple[int, int], list[int]] = {}
-            for s in self.segments:
-                lab.setdefault((min(s.a, s.b), max(s.a, s.b)), []).append(s.slope_sign * slope)
+            for k, seg in enumerate(self.segments):
+                if sliding is not None and not sliding[k]:
+                    continue
+                a, b = root(seg.a), root(seg.b)
+                lab.setdefault((min(a, b), max(a, b)), []).append(seg.slope_sign * slope)
             for (u, v), ls in lab.items():
-                g.add_edge(u, v, label=str(sorted(ls)))
+                g.add_edge(u, v, label=str(sorted(set(ls)) if sliding is not None else sorted(ls)))
             keys.append(nx.weisfeiler_lehman_graph_hash(g, node_attr="label", edge_attr="label", iterations=4))
         return min(keys)
 

@@ -202,17 +202,42 @@ def flat_parameters(family: Family, theta, scene: Scene, e: float, delta: float 
     return tuple(flat)
 
 
-def _dedupe(solved):
-    """One entry per layout: a degenerate boundary solution counts as the smaller layout it became (a
-    2x2 lattice whose offset ran to 0 is the X), and families that reach the same layout (the 1x1
-    lattice and the closed path B-R-T-L) count once, the first (lowest e) being the entry and the
-    others its aliases."""
+#: A segment whose slip is below this fraction of the mechanism's largest slip does not slide (the
+#: NLP's slips are accurate to about 1e-8 of the largest; measured: the non-sliding lenses of a
+#: branched layout that collapsed onto the X slip 1e-10 to 4e-9 of it).
+SLIDING_RTOL = 1e-6
+
+
+def _layout_of(res: OptimizationResult):
+    """``(configuration, evaluation)`` of the layout a result stands for: a degenerate boundary solution
+    stands for the smaller layout it became."""
+    if res.degenerate and res.boundary is not None and res.boundary[1].realizable:
+        return res.boundary
+    return res.configuration, res.check
+
+
+def _skeleton(res: OptimizationResult) -> str | None:
+    """The key of the result's mechanism skeleton (:meth:`Configuration.canonical_key` with ``sliding``)."""
+    cfg, ev = _layout_of(res)
+    if cfg is None or ev is None or ev.segment_slip is None or len(ev.segment_slip) != len(cfg.segments):
+        return None
+    slip = np.abs(np.asarray(ev.segment_slip, float))
+    return cfg.canonical_key(sliding=slip > SLIDING_RTOL * max(float(slip.max(initial=0.0)), 1e-300))
+
+
+def _dedupe(solved, rtol: float = RTOL, atol: float = ATOL):
+    """One entry per layout, then one per mechanism.
+
+    Layout: a degenerate boundary solution counts as the smaller layout it became (a 2x2 lattice
+    whose offset ran to 0 is the X), and families that reach the same layout (the 1x1 lattice and the
+    closed path B-R-T-L) count once, the first (lowest e) being the entry and the others its aliases.
+    Mechanism: entries with the same skeleton (their non-sliding segments removed) and the same ``e``
+    within the class tolerance count once, the one with the fewest segments being the entry: a
+    branched layout whose lenses do not slide moves like the X, and is the X's alias."""
     seen: dict[str, int] = {}
     unique, aliases = [], []
     for fam, res in solved:
-        cfg = res.configuration
-        if res.degenerate and res.boundary is not None and res.boundary[1].realizable:
-            cfg = res.boundary[0]
+        cfg = _layout_of(res)[0]
         key = cfg.canonical_key() if cfg is not None else fam.name
         if key in seen:
             aliases[seen[key]].append(fam.name)
@@ -220,7 +245,24 @@ def _dedupe(solved):
         seen[key] = len(unique)
         unique.append((fam, res))
         aliases.append([])
-    return unique, aliases
+    n_seg = lambda fr: len(_layout_of(fr[1])[0].segments) if _layout_of(fr[1])[0] is not None else 0  # noqa: E731
+    groups: dict[str, int] = {}
+    out, out_aliases = [], []
+    for (fam, res), al in zip(unique, aliases):
+        k = _skeleton(res)
+        j = groups.get(k) if k is not None else None
+        if j is not None and abs(res.dissipation - out[j][1].dissipation) <= atol + rtol * abs(out[j][1].dissipation):
+            if n_seg((fam, res)) < n_seg(out[j]):
+                out_aliases[j] = [out[j][0].name] + out_aliases[j] + al
+                out[j] = (fam, res)
+            else:
+                out_aliases[j] += [fam.name] + al
+            continue
+        if k is not None:
+            groups[k] = len(out)
+        out.append((fam, res))
+        out_aliases.append(list(al))
+    return out, out_aliases
 
 
 def _nlp_summary(fam: Family, res: OptimizationResult, base_e: dict, rtol: float, atol: float) -> dict:
@@ -291,7 +333,7 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
         solved.append((grid_fam, grid_oc.result))
     solved = sorted(solved, key=lambda fr: (fr[1].dissipation, fr[0].name))
     best_family = min((r.stress_ratio for f, r in solved if f.kind != "layout-lp"), default=None)
-    solved, aliases = _dedupe(solved)
+    solved, aliases = _dedupe(solved, rtol, atol)
     alias_names = {a for al in aliases for a in al}
     if grid_oc is not None and space == "branched":
         outs = list(outs) + [grid_oc]

@@ -1,0 +1,191 @@
+"""Branched families, the layout-LP grid candidate and the branched space of the ranking (issue 13).
+
+Independent sources: the evaluator at the optimised layout; the energy identity s_walls = 1 + e; the
+layout LP's own mechanism converted and evaluated (a second method for the templates' defaults);
+the paper's closed forms (s_min(mu), the X curve); box symmetries (invariance).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from derivations import cli_run
+from sbopt import theory
+from sbopt.configuration import Configuration
+from sbopt.evaluate import evaluate
+from sbopt.families.branched import TEMPLATES, branched_families, branched_family
+from sbopt.families.spec import family_from_spec, family_spec
+from sbopt.families.symmetry import transform_bands, verify
+from sbopt.nlp import FamilySolver
+from sbopt.ranking import rank
+from sbopt.scene import Scene
+
+MU, MU_W = 0.226, 0.12
+
+
+def frictional(t):
+    return Scene.from_aspect(t, MU, wall_friction=MU_W)
+
+
+@pytest.mark.parametrize("name", sorted(TEMPLATES))
+def test_template_symmetries_hold_and_map_the_dissipation(name):
+    """INVARIANCE: every derived symmetry maps the layout at theta onto the transformed layout
+    (verify), and the evaluator gives the same e for a layout and its image under the transform."""
+    fam = branched_family(name)
+    sc = frictional(0.7)
+    assert {s.transform for s in fam.symmetries} >= {"mirror_x"}
+    assert verify(fam, sc.box, seed=3, samples=4) == []
+    th = np.asarray(fam.theta0, float)
+    cfg = fam.configuration(th, sc.box)
+    ev = evaluate(sc, cfg)
+    for s in fam.symmetries:
+        img = Configuration.from_bands(sc.box, transform_bands(s.transform, fam.bands(th, sc.box),
+                                                               sc.box.width, sc.box.height))
+        ev2 = evaluate(sc, img)
+        assert ev2.realizable == ev.realizable
+        if ev.realizable:
+            assert ev2.dissipation == pytest.approx(ev.dissipation, rel=1e-9, abs=1e-12)
+
+
+def test_templates_round_trip_through_their_spec():
+    for fam in branched_families():
+        again = family_from_spec(json.loads(json.dumps(family_spec(fam))))
+        assert again.name == fam.name and again.theta0 == fam.theta0
+
+
+@pytest.mark.parametrize("aspect,name,domains", [(0.7, "x-half-x", 10), (0.5, "double-half-x", 20)])
+def test_template_defaults_are_the_grid_mechanisms_of_the_layout_lp(aspect, name, domains):
+    """SECOND METHOD: the templates' defaults were read off the layout LP's 17 x 17 mechanisms; the LP's
+    own mechanism, converted and evaluated, has the same domains and the same s as the template."""
+    from sbopt.layout.convert import layout_to_configuration
+    from sbopt.layout.search import layout_search
+
+    sc = frictional(aspect)
+    grid = layout_to_configuration(layout_search(sc, nodes=(17, 17)), sc.box)
+    ev_grid = evaluate(sc, grid)
+    fam = branched_family(name)
+    cfg = fam.configuration(fam.theta0, sc.box)
+    ev = evaluate(sc, cfg)
+    assert len(cfg.domains) == len(grid.domains) == domains
+    assert ev.realizable and ev_grid.realizable
+    assert ev.stress_ratio == pytest.approx(ev_grid.stress_ratio, rel=1e-9)
+
+
+@pytest.mark.parametrize("aspect,name,bound", [(0.7, "x-half-x", 1.6956), (0.5, "double-half-x", 1.8415)])
+def test_branched_optimum_meets_the_issue_bounds(aspect, name, bound):
+    """ISSUE 13 acceptance (mu = 0.226, mu_w = 0.12): the branched space reaches s <= 1.6956 at
+    tan(beta) = 0.7 and <= 1.8415 at 0.5 (the grid mechanisms' values, evaluator-checked). Checked by
+    the EVALUATOR at the optimised layout (realizable, same e) and by the ENERGY IDENTITY: the wall
+    stress ratio from the force balance equals 1 + e from the dissipation."""
+    sc = frictional(aspect)
+    res = FamilySolver(branched_family(name)).solve(sc)
+    assert res.success and res.topology_preserved
+    ev = evaluate(sc, Configuration.from_bands(sc.box, branched_family(name).bands(res.theta, sc.box)))
+    assert ev.realizable
+    assert ev.dissipation == pytest.approx(res.dissipation, rel=1e-7)
+    assert res.stress_ratio_walls == pytest.approx(1.0 + res.dissipation, rel=1e-7)
+    assert ev.stress_ratio <= bound
+    # and below the paper's X there (the ranking's winner in the paper's space at 0.7)
+    if aspect == 0.7:
+        assert ev.stress_ratio < float(theory.x_stress_ratio(aspect, MU)) - 1e-3
+
+
+def test_x_half_x_has_no_wall_slip_at_its_optimum():
+    """The paper: "the X is the only configuration without wall slip" (within its class). The
+    EVALUATOR at the branched optimum at tan(beta) = 0.7 finds every wall contact sticking: the
+    statement does not hold in the branched space (docs/frictional-optimum.md)."""
+    sc = frictional(0.7)
+    fam = branched_family("x-half-x")
+    res = FamilySolver(fam).solve(sc)
+    ev = evaluate(sc, fam.configuration(res.theta, sc.box))
+    assert ev.realizable and ev.contact_slip is not None
+    assert np.max(np.abs(ev.contact_slip)) <= 1e-9 * sc.box.size
+
+
+@pytest.mark.parametrize("aspect", [1.25, pytest.param(1.6, marks=pytest.mark.slow)])
+def test_x_stays_the_unique_optimum_in_the_branched_space(aspect):
+    """ISSUE 13 acceptance: at tan(beta) = 1.25 and 1.6 the X is the unique optimum of the branched
+    space too, with a margin, and the grid layout is not below it (branched layouts that collapse onto
+    the X, their extra segments not sliding, are its aliases). CLOSED FORM: the paper's X curve.
+    (At 1.0 it is not: next test.)"""
+    sc = frictional(aspect)
+    r = rank(sc, max_cells=2, max_reflections=1, progress=False, workers=2, space="branched")
+    best = {r.configurations[i].family for i in r.classes[0].members}
+    assert best == {"X"} and r.optimum["unique"] and r.optimum["margin"] > 1e-4
+    assert r.optimum["space"] == "branched"
+    assert r.classes[0].stress_ratio == pytest.approx(float(theory.x_stress_ratio(aspect, MU)), rel=1e-8)
+    g = r.optimum["global_check"]
+    assert g["below_best"] is False and g["grid_stress_ratio"] >= r.classes[0].stress_ratio - 1e-9
+
+
+def test_at_aspect_one_a_branched_layout_is_below_the_x():
+    """Found by this package (issue 13 expected the X to stay unique at tan(beta) = 1.0): the branched
+    x-half-x reaches s = 1.58327 against the X's 1.58398 (CLOSED FORM of the X curve), every segment
+    sliding and no wall slip. Checked by the EVALUATOR at the optimised layout and by the ENERGY
+    IDENTITY s_walls = 1 + e; the margin is 7e-4, far above the NLP's accuracy (1e-9)."""
+    sc = frictional(1.0)
+    fam = branched_family("x-half-x")
+    res = FamilySolver(fam).solve(sc)
+    ev = evaluate(sc, fam.configuration(res.theta, sc.box))
+    x_s = float(theory.x_stress_ratio(1.0, MU))
+    assert ev.realizable and ev.dissipation == pytest.approx(res.dissipation, rel=1e-7)
+    assert res.stress_ratio_walls == pytest.approx(1.0 + res.dissipation, rel=1e-7)
+    assert x_s - ev.stress_ratio > 5e-4
+    slip = np.abs(ev.segment_slip)
+    assert slip.min() > 1e-3 * slip.max()  # a mechanism of its own, not the X with idle lenses
+
+
+@pytest.mark.parametrize("aspect", [0.6, pytest.param(1.3, marks=pytest.mark.slow)])
+def test_frictionless_nothing_below_s_min_in_the_branched_space(aspect):
+    """CLOSED FORM: s_min(mu) bounds every layout with frictionless walls (the paper). Nothing in the
+    branched space is below it by more than 1e-9; branched layouts that reach it join the degenerate
+    best class."""
+    mu = 0.2176
+    sc = Scene.from_aspect(aspect, mu)
+    s_min = float(theory.stress_ratio_min(mu))
+    r = rank(sc, max_cells=2, max_reflections=1, progress=False, workers=2, space="branched")
+    assert all(c.stress_ratio >= s_min - 1e-9 for c in r.configurations)
+    for c in r.configurations:
+        if abs(c.stress_ratio - s_min) <= 1e-9 * s_min:
+            assert c.class_id == 0
+    g = r.optimum["global_check"]
+    assert g["lp_stress_ratio"] >= s_min - 1e-9 and g["grid_stress_ratio"] >= s_min - 1e-9
+
+
+def test_ranked_bands_feed_back_into_evaluate(tmp_path, capsys):
+    """Every ranked configuration carries its bands in the layout JSON form: `sbopt evaluate` on them
+    gives the ranking's s (the EVALUATOR, through the command line)."""
+    sc = frictional(0.7)
+    r = rank(sc, families=[branched_family("x-half-x")], progress=False, grid=0)
+    c = r.configurations[0]
+    path = tmp_path / "best.json"
+    path.write_text(json.dumps(c.layout(sc)))
+    code, out, err = cli_run(capsys, "evaluate", str(path))
+    assert code == 0, err
+    assert json.loads(out)["stress_ratio"] == pytest.approx(c.stress_ratio, rel=1e-7)
+
+
+def test_paper_space_global_check_flags_the_branched_winner():
+    """In the paper's space a grid is a check only: at tan(beta) = 0.7 the 11 x 11 grid layout (the
+    EVALUATOR's s) is below the X (the CLOSED FORM of the X curve, 1.7104): the check says so, the note
+    says the paper-class optimum is not the global one, and the grid layout is not ranked."""
+    sc = frictional(0.7)
+    x_s = float(theory.x_stress_ratio(0.7, MU))
+    r = rank(sc, max_cells=1, max_reflections=0, progress=False, workers=1, grid=11)
+    g = r.optimum["global_check"]
+    assert r.optimum["space"] == "paper"
+    assert g["grid_stress_ratio"] < x_s and g["below_best"] is True
+    assert "not the global one" in r.optimum["note"]
+    assert all(not c.family.startswith("layout-lp") for c in r.configurations)
+
+
+@pytest.mark.parametrize("argv,needle", [(["--space", "wide"], "--space"), (["--grid", "1"], "--grid"),
+                                         (["--grid", "99"], "--grid")])
+def test_rank_space_and_grid_flags_refuse_bad_values(capsys, argv, needle):
+    code, out, err = cli_run(capsys, "rank", "--aspect", "0.7", "--mu", "0.226", *argv)
+    assert code == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1 and needle in err
