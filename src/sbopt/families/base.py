@@ -51,6 +51,9 @@ class Family:
     constraints : ``constraints(theta) -> list of (expr, lo, hi)``.
     symmetries : the box transforms that map the family onto itself, as affine maps of
         ``theta`` (:class:`sbopt.families.symmetry.Symmetry`); empty when none is declared.
+    retry_scale : how far the search's further starts (:meth:`retry_theta`) may move from ``theta0``
+        (max norm, in fractions); None: anywhere in the bounds. Families whose topology holds only
+        near their start (branched templates) set it.
     """
 
     name: str
@@ -63,6 +66,7 @@ class Family:
     constraints: Callable[[Sequence[Any]], list] = field(default=lambda theta: [], compare=False, repr=False)
     meta: tuple = ()
     symmetries: tuple = field(default=(), compare=False, repr=False)
+    retry_scale: float | None = field(default=None, compare=False, repr=False)
 
     @property
     def n_params(self) -> int:
@@ -80,6 +84,14 @@ class Family:
             return self.name
         vals = ", ".join(f"{n}={float(v):.3g}" for n, v in zip(self.param_names, np.ravel(theta)))
         return f"{self.name} ({vals})"
+
+    def retry_theta(self, rng: np.random.Generator) -> np.ndarray:
+        """A further start for the search: :meth:`random_theta`, or with ``retry_scale`` a uniform
+        perturbation of ``theta0`` by at most that much per parameter (clipped to the bounds)."""
+        if self.retry_scale is None:
+            return self.random_theta(rng)
+        lo, hi = np.array(self.lower), np.array(self.upper)
+        return np.clip(np.array(self.theta0) + self.retry_scale * rng.uniform(-1.0, 1.0, self.n_params), lo, hi)
 
     def random_theta(self, rng: np.random.Generator) -> np.ndarray:
         """A random point inside the bounds that satisfies the family constraints (rejection)."""

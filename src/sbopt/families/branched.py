@@ -149,6 +149,11 @@ TEMPLATES = {
 }
 
 
+#: The search's further starts move every node by at most this fraction of the box from its default:
+#: a random point of the whole box would give another topology (nodes crossing each other).
+RETRY_SCALE = 0.05
+
+
 def _parameters(template: Template):
     """``(names, slots)``: parameter names and, per node, its parameter indices."""
     names, slots = [], {}
@@ -226,7 +231,7 @@ def template_family(template: Template, margin: float = CORNER_MARGIN) -> Family
     assert all(a in index and b in index for a, b in edges), "an edge names a missing node"
     fam = Family(f"branched {template.name}", "branched", tuple(names), (margin,) * k, (1.0 - margin,) * k,
                  tuple(theta0), build, meta=(("template", template.name),),
-                 symmetries=template_symmetries(template))
+                 symmetries=template_symmetries(template), retry_scale=RETRY_SCALE)
     if "keep_topology" in Family.__dataclass_fields__:
         fam = replace(fam, keep_topology=True)
     return fam

@@ -9,7 +9,8 @@ For each family, in this order (the first that applies decides):
    ``q/k x r/k``), instead of the NLP; if that layout is not realizable, the NLP decides.
 4. The NLP (:class:`sbopt.nlp.FamilySolver`) from the family's start. A result counts when the
    NLP succeeded and the evaluator finds the layout at its optimum realizable.
-5. Otherwise up to ``retries`` further starts, random points of the family drawn with a seed
+5. Otherwise up to ``retries`` further starts (:meth:`sbopt.families.base.Family.retry_theta`: random
+   points of the family, or near its start when the family says so), drawn with a seed
    fixed by ``seed`` and the family's name (so the outcome does not depend on the worker or the
    order), each solved the same way; the first that succeeds counts. When none does, the outcome is
    ``"solver_failed"`` with the reason and IPOPT's status of every attempt: a family the
@@ -184,7 +185,7 @@ def _decide(family: Family, scene: Scene, retries: int, seed: int, screen: bool 
             return Outcome(family.name, "solved", status=res.status, attempts=1,
                            time_s=time.perf_counter() - t0, result=res)
     rng = np.random.default_rng([seed, zlib.crc32(family.name.encode())])
-    starts = [None] + ([family.random_theta(rng) for _ in range(retries)] if family.n_params else [])
+    starts = [None] + ([family.retry_theta(rng) for _ in range(retries)] if family.n_params else [])
     best, reasons, statuses = None, [], []
     for k, th0 in enumerate(starts):
         best, why, status = _attempt(family, scene, th0)
