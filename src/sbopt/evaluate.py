@@ -34,6 +34,7 @@ from sbopt.mechanisms import sign_patterns
 from sbopt.scene import COMPRESSING_WALLS, Scene
 from sbopt.statics import is_determinate, realize, statics_system
 from sbopt.statics import least_violation as least_violation_lp
+from sbopt.tolerances import DEFAULT, Tolerances
 
 __all__ = ["Evaluation", "evaluate", "slip_signs"]
 
@@ -140,22 +141,25 @@ def slip_signs(x: np.ndarray, tol: float) -> np.ndarray:
     return np.where(np.abs(x) <= tol, 0, np.sign(x)).astype(int)
 
 
-def evaluate(scene: Scene, config: Configuration, tol: float = 1e-9, max_mechanisms: int = 4096) -> Evaluation:
+def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAULT,
+             max_mechanisms: int = 4096) -> Evaluation:
     """Evaluate ``config`` in ``scene`` (see the module docstring).
 
     Parameters
     ----------
-    tol : relative tolerance for admissibility, zero slips and force balance.
+    tolerances : the tolerances (:class:`sbopt.tolerances.Tolerances`): ``kinematics`` for admissibility,
+        ``slip_sign`` for zero slips, ``balance`` for the force balance, ``roundoff`` for equal boxes
+        and equal mechanisms; each relative to the box's velocity or force scale.
     max_mechanisms : cap on the slip-sign patterns examined when velocities are not unique.
     """
-    if abs(config.box.width - scene.box.width) > 1e-12 * scene.box.size or abs(
-        config.box.height - scene.box.height
-    ) > 1e-12 * scene.box.size:
+    tol = tolerances
+    same = tol.roundoff * scene.box.size
+    if abs(config.box.width - scene.box.width) > same or abs(config.box.height - scene.box.height) > same:
         raise ValueError("configuration box and scene box differ")
     topo = config.topology
     vscale = scene.loading.strain_rate * scene.box.size
     fscale = scene.sigma_xx * scene.box.size
-    kin = solve_kinematics(kinematic_system(topo, config.normals, scene.u_x, scene.u_y), vscale, tol)
+    kin = solve_kinematics(kinematic_system(topo, config.normals, scene.u_x, scene.u_y), vscale, tol.kinematics)
     blank = dict(
         violation=None, dissipation=None, dissipation_rate=None, stress_ratio=None, stress_ratio_energy=None,
         sigma_yy=None, segment_force=None, contact_normal_force=None, contact_friction=None,
@@ -168,19 +172,20 @@ def evaluate(scene: Scene, config: Configuration, tol: float = 1e-9, max_mechani
     D = slip_system(topo, config.tangents).matrix()
     W = wall_slip_system(topo).matrix()
     frictional = scene.walls.frictional
+    zero = vscale * tol.slip_sign
     patterns = sign_patterns(kin.v0, kin.null, D, W if frictional else np.zeros((0, D.shape[1])),
-                             vscale * tol * 10, max_mechanisms)
+                             zero, max_mechanisms, tolerances=tol)
     best: tuple | None = None
     unrealized = []
     for v in patterns:
-        seg_s = slip_signs(D @ v, vscale * tol * 10)
-        con_s = slip_signs(W @ v, vscale * tol * 10)
+        seg_s = slip_signs(D @ v, zero)
+        con_s = slip_signs(W @ v, zero)
         system, layout = statics_system(topo, config.normals, config.tangents, config.contact_lengths,
                                         seg_s, con_s, scene.mu, scene.wall_friction, scene.sigma_xx, frictional)
         # the rank of the balance and the least violation matter only for the mechanism reported
-        sol = realize(system, layout, fscale, tol * 10, determinacy=False, violation=False)
+        sol = realize(system, layout, fscale, tol.balance, determinacy=False, violation=False)
         if sol.realizable:
-            if best is None or sol.objective < best[0].objective - 1e-12 * fscale:
+            if best is None or sol.objective < best[0].objective - tol.roundoff * fscale:
                 best = (sol, v, layout, con_s, system)
         else:
             unrealized.append((system, layout))
@@ -193,7 +198,6 @@ def evaluate(scene: Scene, config: Configuration, tol: float = 1e-9, max_mechani
         least_violation = min(
             least_violation_lp(system.matrix(), np.asarray(system.rhs, float) / fscale, layout, fscale)
             for system, layout in unrealized)
-        zero = vscale * tol * 10
         return Evaluation(True, False, kin.residual, kin.dof, velocities=v.reshape(-1, 2),
                           segment_slip=D @ v, contact_slip=W @ v, mechanisms_examined=len(patterns),
                           notes=tuple(notes + ["no balanced forces with N >= 0 inside the friction cones"]),
@@ -231,6 +235,6 @@ def evaluate(scene: Scene, config: Configuration, tol: float = 1e-9, max_mechani
         stress_ratio_energy=1.0 + e, sigma_yy=sigma_yy, velocities=v.reshape(-1, 2), segment_slip=slip,
         segment_force=Nseg, contact_slip=wslip, contact_normal_force=Ncon, contact_friction=fric,
         mechanisms_examined=len(patterns), statically_determinate=determinate, notes=tuple(notes),
-        segment_signs=tuple(int(x) for x in slip_signs(slip, vscale * tol * 10)),
+        segment_signs=tuple(int(x) for x in slip_signs(slip, zero)),
         contact_signs=tuple(int(x) for x in con_s), force_layout=layout,
     )

@@ -20,6 +20,7 @@ import numpy as np
 
 from sbopt.lp import LP
 from sbopt.lp import solve as solve_lp
+from sbopt.tolerances import DEFAULT, TINY, Tolerances
 
 __all__ = ["sign_patterns"]
 
@@ -88,7 +89,8 @@ def _central(G, c, signs, margin, bound):
     return None if res is None else res[0][:m] - res[0][m:]
 
 
-def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096) -> list[np.ndarray]:
+def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096,
+                  tolerances: Tolerances = DEFAULT) -> list[np.ndarray]:
     """One velocity field per face of the slip-sign arrangement.
 
     Parameters
@@ -96,6 +98,8 @@ def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096) -> lis
     v0, Z : particular solution and null-space basis of the kinematics.
     D, W : band-slip and wall-slip operators (rows); ``W`` may have no rows.
     zero_tol : a slip below this is zero (velocity units).
+    tolerances : ``roundoff`` (a row the free modes do not change, relative to its norm) and
+        ``hyperplane`` (two slip hyperplanes that are one).
 
     Returns
     -------
@@ -121,7 +125,7 @@ def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096) -> lis
         G = M @ Z
         c = M @ v0
         for i in range(M.shape[0]):
-            if np.linalg.norm(G[i]) > 1e-12 * max(1.0, np.linalg.norm(M[i])):
+            if np.linalg.norm(G[i]) > tolerances.roundoff * max(1.0, np.linalg.norm(M[i])):
                 rows.append((G[i], c[i]))
                 allowed.append(options)
     if not rows:
@@ -129,12 +133,13 @@ def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096) -> lis
     # identical hyperplanes (the segments of one straight band often share their slip) are one
     # hyperplane; proportional ones with the opposite orientation too
     uniq, uniq_allowed = [], []
+    hyp = tolerances.hyperplane
     for (g, c0), opts in zip(rows, allowed):
         scale_ = np.linalg.norm(g)
         gn, cn = g / scale_, c0 / scale_
         for j, (h, d) in enumerate(uniq):
             for sgn in (1.0, -1.0):
-                if np.allclose(sgn * gn, h, atol=1e-10) and abs(sgn * cn - d) <= 1e-10 * max(1.0, abs(d)):
+                if np.allclose(sgn * gn, h, atol=hyp) and abs(sgn * cn - d) <= hyp * max(1.0, abs(d)):
                     uniq_allowed[j] = tuple(o for o in uniq_allowed[j] if sgn * o in opts) or uniq_allowed[j]
                     break
             else:
@@ -147,7 +152,7 @@ def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096) -> lis
     rows = uniq
     G = np.array([r[0] for r in rows])
     c = np.array([r[1] for r in rows])
-    scale = max(zero_tol * 1e9, np.max(np.abs(c)), 1e-300)
+    scale = max(zero_tol * 1e9, np.max(np.abs(c)), TINY)
     bound = 1e3 * scale
     out: list[np.ndarray] = []
 

@@ -31,6 +31,7 @@ from sbopt.linear import LinearSystem
 from sbopt.lp import LP
 from sbopt.lp import solve as solve_lp
 from sbopt.scene import COMPRESSING_WALLS
+from sbopt.tolerances import DEFAULT
 
 __all__ = ["ForceLayout", "statics_system", "StaticSolution", "realize", "is_determinate", "least_violation"]
 
@@ -172,14 +173,14 @@ def is_determinate(system: LinearSystem, layout: ForceLayout) -> bool:
     return bool(np.linalg.matrix_rank(system.matrix()) == n) if n else True
 
 
-def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: float = 1e-8,
+def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: float = DEFAULT.balance,
             determinacy: bool = True, violation: bool = True) -> StaticSolution:
     """Solve the realizability LP: ``A f = b``, ``N >= 0``, friction cones; minimise ``sum N_c``.
 
     Returns the forces of least compressing-wall force when realizable; otherwise
     the least violation ``min ||A f - b||_1 / force_scale`` under the sign and cone
     conditions. ``force_scale`` (``sigma_xx`` times the box diagonal) makes the
-    tolerances relative.
+    tolerance ``tol`` (:attr:`sbopt.tolerances.Tolerances.balance`) relative.
 
     ``determinacy=False`` skips the rank of the balance matrix (``determinate`` is then None;
     :func:`is_determinate` gives it); ``violation=False`` skips the least-violation LP of an

@@ -5,6 +5,11 @@ the diagonal, with :meth:`Tolerances.length`); the others are relative to the sc
 named beside each field. Functions take a ``tol`` (or ``tolerances``) argument whose
 default comes from :data:`DEFAULT`, so a caller can pass other values explicitly.
 
+Numbers that are not tolerances stay where they are used: solver options
+(:data:`sbopt.nlp.solver.IPOPT_OPTIONS`), step sizes, regularisation weights, physical
+ranges. :data:`TINY` is the one floor that keeps a division by a possibly zero number
+finite (the quotient is masked or irrelevant where it acts).
+
 Examples
 --------
 >>> from sbopt.scene import Box
@@ -18,7 +23,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Tolerances", "DEFAULT"]
+__all__ = ["Tolerances", "DEFAULT", "TINY"]
 
 
 @dataclass(frozen=True)
@@ -28,13 +33,47 @@ class Tolerances:
     Attributes
     ----------
     geometry : points closer than this times the box diagonal are one point (noding, snapping,
-        a vertex on a wall).
+        a vertex on a wall, segments of a rebuilt layout that coincide).
     area : relative mismatch of the domains' total area and the box's.
     kinematics : residual of the kinematics relative to the velocity scale ``|eps| * diagonal``.
     slip : a slip below this times the largest slip is no slip (a band that does not move).
     angle_deg : angles closer than this (in degrees) are equal (uniform angle grids, mirror lines).
     strict : the margin that turns a strict inequality into a closed bound (``x > a`` as
         ``x >= a + strict * scale``), e.g. the X curve's ``tan(beta) > mu``.
+    roundoff : a difference below this times the scale of the quantities compared is round-off
+        (the scale is named at each use: the box diagonal for two boxes, ``sigma_xx * diagonal``
+        for two mechanisms' compressing-wall forces, a row's norm for a row of a linear map, the
+        box area for a sliver polygon, the longer side for an affine check, in the evaluator, the
+        mechanisms, the screen and the synthetic fields).
+    slip_sign : the evaluator's zero slip, relative to the velocity scale ``|eps| * diagonal``: a
+        band or wall slip at most this is zero (its sign 0) when slip-sign patterns are enumerated
+        and the mechanism's signs are read.
+    balance : the realizability LP's force balance and ``N >= 0``, relative to the force scale
+        ``sigma_xx * diagonal`` (:func:`sbopt.statics.realize`).
+    hyperplane : two slip hyperplanes of the free kinematic modes are one when their unit normals
+        and offsets (relative to ``max(1, |offset|)``) agree to this (:func:`sbopt.mechanisms.sign_patterns`).
+    rank : a pivot of the equality Jacobian's QR below this times ``max(1, largest pivot)`` is a
+        dependent row (the NLP's independent equalities, :func:`sbopt.nlp.problem.independent_rows`).
+    angle_margin : the NLP's ``sin(alpha) - mu cos(alpha) >= angle_margin`` on sliding segments
+        (dimensionless: the margin of ``alpha > phi``); part of the compiled problem's cache key.
+    nlp_violation : the largest constraint violation of an NLP solution that counts as feasible.
+        Absolute, in the NLP's units (box lengths, velocities at unit strain rate, forces in units
+        of ``sigma_xx`` times a length): not rescaled with the box.
+    at_bound : a family parameter (a wall fraction, dimensionless) within this of its bound sits
+        at the bound (a vertex ran into a corner).
+    merge : segments of an optimum closer than this times the box diagonal have merged (a pattern and
+        its mirror image meeting): the layout they became is reported.
+    agreement : the NLP's ``e`` and the evaluator's at the same vertices agree when they differ by at
+        most this times ``max(1, |e|)`` (otherwise a note, or exit 1 in ``optimize``).
+    resume : the tighter agreement, relative to ``max(1, |e|)``, that lets a sweep keep the
+        neighbouring scene's mechanism (the evaluator at the resumed optimum picks the same one).
+    e_rtol, e_atol : two dissipations ``e`` are equal within ``e_atol + e_rtol * |e|`` (the ranking's
+        classes, a symmetry-breaking check's improvement); ``e`` is dimensionless.
+    grid : a position in grid steps (cells of a velocity field, steps of an angle grid) within this
+        of an integer is that integer; positions are kept this far inside the last cell.
+    density : a coarse-grained mass density below this times its maximum is empty (its velocity is
+        the momentum over this floor).
+    uniform_grid : the spacings of a uniform grid are equal within this relative to the first spacing.
     """
 
     geometry: float = 1e-9
@@ -43,6 +82,22 @@ class Tolerances:
     slip: float = 1e-9
     angle_deg: float = 1e-9
     strict: float = 1e-9
+    roundoff: float = 1e-12
+    slip_sign: float = 1e-8
+    balance: float = 1e-8
+    hyperplane: float = 1e-10
+    rank: float = 1e-9
+    angle_margin: float = 1e-6
+    nlp_violation: float = 1e-8
+    at_bound: float = 1e-7
+    merge: float = 1e-5
+    agreement: float = 1e-6
+    resume: float = 1e-9
+    e_rtol: float = 1e-7
+    e_atol: float = 1e-10
+    grid: float = 1e-9
+    density: float = 1e-9
+    uniform_grid: float = 1e-6
 
     def length(self, box) -> float:
         """The geometric tolerance as a length in ``box`` (anything with a ``size``, the diagonal)."""
@@ -51,3 +106,7 @@ class Tolerances:
 
 #: The tolerances used when none are passed.
 DEFAULT = Tolerances()
+
+#: Not a tolerance: the floor of a divisor that may be zero (where it acts, the quotient is masked
+#: or multiplied by zero), so that no division raises or warns.
+TINY = 1e-300
