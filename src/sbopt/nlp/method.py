@@ -43,6 +43,7 @@ from sbopt.nlp.problem import FamilyNLP, Mechanism, scene_parameters
 from sbopt.nlp.projection import Projection
 from sbopt.nlp.result import OptimizationResult
 from sbopt.scene import Scene
+from sbopt.tolerances import DEFAULT, TINY, Tolerances
 
 __all__ = ["FamilySolver", "optimize", "SYMMETRY_MODES", "UNREALIZABLE_START_ITER"]
 
@@ -68,11 +69,6 @@ def _merge_segments(bands, tol):
     return [[tuple(p), tuple(q)] for p, q in out]
 
 
-#: Segments closer than this (times the box size) at an optimum have merged: the layout it became is
-#: reported (a pattern and its mirror image meeting, converging to the pattern alone).
-MERGE_TOL = 1e-5
-
-
 class FamilySolver:
     """Solves one family for any scene; compiled NLPs are cached and reused across a sweep.
 
@@ -80,7 +76,8 @@ class FamilySolver:
     ----------
     family : Family
     options : extra CasADi/IPOPT options (e.g. ``{"ipopt.tol": 1e-8}``).
-    angle_margin : ``sin(alpha) - mu cos(alpha)`` must stay above it on sliding segments.
+    angle_margin : ``sin(alpha) - mu cos(alpha)`` must stay above it on sliding segments (None:
+        ``tolerances.angle_margin``).
     symmetry : how the family's symmetries (:mod:`sbopt.families.symmetry`) are used.
         ``"auto"`` (default): when a start is symmetric under some of them, the NLP runs on
         their fixed points (only the free parameters are variables), then a *symmetry-breaking
@@ -92,14 +89,20 @@ class FamilySolver:
     check_failed : run the evaluator at ``theta*`` also when the NLP failed (default). The ranking,
         which drops failed results unread, turns it off; successful results are always checked.
     rounds : IPOPT passes (quasi-Newton, exact Hessian, ...) before a solve gives up (default 3).
+    tolerances : :class:`sbopt.tolerances.Tolerances`: ``nlp_violation`` (a feasible solution),
+        ``at_bound``, ``merge`` and ``geometry`` (degenerate solutions), ``agreement`` and ``resume``
+        (the evaluator's ``e`` against the NLP's), ``e_atol``/``e_rtol`` (a lower ``e`` in the
+        symmetry-breaking check); the evaluator's checks use the same object.
     """
 
-    def __init__(self, family: Family, options: dict | None = None, angle_margin: float = 1e-6,
-                 symmetry: str = "auto", breaking_step: float = 0.02, check_failed: bool = True, rounds: int = 3):
+    def __init__(self, family: Family, options: dict | None = None, angle_margin: float | None = None,
+                 symmetry: str = "auto", breaking_step: float = 0.02, check_failed: bool = True, rounds: int = 3,
+                 tolerances: Tolerances = DEFAULT):
         self.family = family
         self.rounds = int(rounds)
         self.options = options or {}
-        self.angle_margin = angle_margin
+        self.tol = tolerances
+        self.angle_margin = tolerances.angle_margin if angle_margin is None else angle_margin
         self.symmetry = _mode(symmetry)
         if not (isinstance(breaking_step, (int, float)) and 0.0 < breaking_step < 0.5):
             raise InputError(f"breaking_step must be a number in (0, 0.5), got {breaking_step!r}")
@@ -120,7 +123,7 @@ class FamilySolver:
         key = (reference.canonical_key(symmetric=False), red)
         if key not in self._proj:
             self._proj[key] = Projection(self.family, reference, scene, red)
-        return self._proj[key](scene, theta0)
+        return self._proj[key](scene, theta0, self.tol)
 
     def solve_reduced(self, scene: Scene, theta0, reduction: Reduction | None) -> OptimizationResult:
         """One solve from ``theta0`` on the parameters that ``reduction`` leaves free (None: all), without
@@ -196,7 +199,7 @@ class FamilySolver:
         # the evaluator chooses the least-dissipating mechanism at theta*: agreeing with it means the
         # neighbour's mechanism is still the right one here
         ok = (res.success and res.topology_preserved and res.check is not None and res.check.realizable
-              and abs(res.check.dissipation - res.dissipation) <= 1e-9 * max(1.0, abs(res.dissipation)))
+              and abs(res.check.dissipation - res.dissipation) <= self.tol.resume * max(1.0, abs(res.dissipation)))
         return res if ok else None
 
     def _breaking_check(self, scene: Scene, res: OptimizationResult, red: Reduction,
@@ -211,7 +214,7 @@ class FamilySolver:
         T = np.asarray(red.matrix, float).reshape(fam.n_params, red.n_free)
         r = rng.standard_normal(fam.n_params)
         d = r - T @ np.linalg.lstsq(T, r, rcond=None)[0] if red.n_free else r
-        theta_p = np.clip(res.theta + self.breaking_step * d / max(np.max(np.abs(d)), 1e-300),
+        theta_p = np.clip(res.theta + self.breaking_step * d / max(np.max(np.abs(d)), TINY),
                           np.array(fam.lower), np.array(fam.upper))
         reference, mech = res.reference, res.mechanism
         n_sym = red.n_free
@@ -226,7 +229,7 @@ class FamilySolver:
         except (ConfigurationError, RuntimeError) as exc:
             return replace(res, notes=res.notes + (f"symmetry-breaking check not possible ({exc})",),
                            symmetry_check="failed")
-        tol = 1e-10 + 1e-7 * abs(res.dissipation)
+        tol = self.tol.e_atol + self.tol.e_rtol * abs(res.dissipation)
         usable = cand.success and cand.check is not None and cand.check.realizable
         if usable and cand.dissipation < res.dissipation - tol:
             return replace(cand, symmetry_check="broken", notes=cand.notes + (
@@ -243,7 +246,7 @@ class FamilySolver:
         box = scene.box
         th1 = np.asarray(th0, float) if red is None or not fam.n_params else red.expand(red.restrict(th0))
         reference = fam.configuration(th1, box)
-        ev = evaluate(scene, reference)
+        ev = evaluate(scene, reference, self.tol)
         if not ev.admissible and fam.n_params and (red is None or red.n_free):
             # project onto the admissible parameters only when the start is not admissible: an
             # admissible start is its own projection, and moving it by the solver's 1e-10 splits
@@ -252,7 +255,7 @@ class FamilySolver:
             if not ok:
                 raise RuntimeError(f"{fam.name}: no admissible parameters near the start")
             reference = fam.configuration(th1, box)
-            ev = evaluate(scene, reference)
+            ev = evaluate(scene, reference, self.tol)
         if not ev.admissible:
             raise RuntimeError(f"{fam.name}: not kinematically admissible")
         mech, x0, notes = self._start(scene, reference, ev, th1, red)
@@ -270,7 +273,7 @@ class FamilySolver:
             return nlp.solve(scene, x0, rounds=1, max_iter=UNREALIZABLE_START_ITER)
 
         raw = run(nlp)
-        if raw["success"] and raw["violation"] > 1e-8 and not nlp.built_at(x_start, p_ref):
+        if raw["success"] and raw["violation"] > self.tol.nlp_violation and not nlp.built_at(x_start, p_ref):
             # reused from another start: its independent equalities were chosen there, and a row dropped
             # as dependent there is violated here. Choose them at this start and solve again.
             nlp = self._nlp(reference, mech, x_start, p_ref, red, fresh=True)
@@ -315,7 +318,7 @@ class FamilySolver:
     def _finish(self, scene: Scene, nlp: FamilyNLP, raw: dict, reference: Configuration, mech: Mechanism,
                 notes: list, red: Reduction | None) -> OptimizationResult:
         """The result of one NLP solve: rebuild, isomorphism check, evaluator check, boundary hand-on."""
-        fam = self.family
+        fam, tol = self.family, self.tol
         box = scene.box
         notes = list(notes)
         x = raw["x"]
@@ -327,8 +330,8 @@ class FamilySolver:
         values["angles"] = raw["angles"]
         lo, hi = np.array(fam.lower), np.array(fam.upper)
         at_bound = [fam.param_names[i] for i in range(fam.n_params)
-                    if min(theta[i] - lo[i], hi[i] - theta[i]) <= 1e-7]
-        success = raw["success"] and raw["violation"] <= 1e-8
+                    if min(theta[i] - lo[i], hi[i] - theta[i]) <= tol.at_bound]
+        success = raw["success"] and raw["violation"] <= tol.nlp_violation
         lean = not success and not self.check_failed
         if lean:
             notes.append("the NLP failed: the evaluator was not run at theta*")
@@ -336,7 +339,7 @@ class FamilySolver:
         try:
             cfg = fam.configuration(theta, box)
             preserved = cfg.is_isomorphic(reference)
-            check = None if lean else evaluate(scene, cfg)
+            check = None if lean else evaluate(scene, cfg, tol)
         except ConfigurationError as exc:
             notes.append(f"the optimum does not rebuild: {exc}")
         if not preserved:
@@ -348,28 +351,28 @@ class FamilySolver:
         merged = None
         if cfg is not None and not lean and not at_bound:
             bands = fam.bands(theta, box)
-            merged = _merge_segments(bands, box.size * MERGE_TOL)
+            merged = _merge_segments(bands, box.size * tol.merge)
             if len(merged) == sum(len(b) - 1 for b in bands):
                 merged = None
             else:
                 notes.append("degenerate solution: segments met (within "
-                             f"{MERGE_TOL:g} of the box size) and merged")
+                             f"{tol.merge:g} of the box size) and merged")
         if (at_bound or merged is not None or (cfg is not None and not preserved)) and not lean:
             # the layout it became: vertices at a bound moved into their corners, and segments that
             # coincide to the NLP's accuracy (a pattern and its mirror image meeting) merged
-            near = 2 * max(np.max(lo), 1.0 - np.min(hi), 1e-7) if at_bound else 0.0
+            near = 2 * max(np.max(lo), 1.0 - np.min(hi), tol.at_bound) if at_bound else 0.0
             snapped = np.where(theta <= near, 0.0, np.where(theta >= 1.0 - near, 1.0, theta))
             try:
                 bcfg = Configuration.from_bands(box, merged if merged is not None else
-                                                _merge_segments(fam.bands(snapped, box), box.size * 1e-9))
-                bev = evaluate(scene, bcfg)
+                                                _merge_segments(fam.bands(snapped, box), tol.length(box)))
+                bev = evaluate(scene, bcfg, tol)
                 boundary = (bcfg, bev)
                 notes.append(f"{'moved into the corners ' if at_bound else 'merged, '}it becomes a layout of "
                              f"{len(bcfg.domains)} domains and {len(bcfg.segments)} segment(s), e = {bev.dissipation}")
             except ConfigurationError as exc:
                 notes.append(f"{'moved into the corner' if at_bound else 'merged'} it is no valid layout ({exc})")
         if check is not None and check.realizable and success:
-            if abs(check.dissipation - raw["e"]) > 1e-6 * max(1.0, abs(raw["e"])):
+            if abs(check.dissipation - raw["e"]) > tol.agreement * max(1.0, abs(raw["e"])):
                 notes.append(f"the evaluator's e = {check.dissipation:.12g} differs from the NLP's")
         return OptimizationResult(
             family=fam.name, label=fam.label(theta), status=raw["status"], success=success,

@@ -37,6 +37,7 @@ from sbopt.scene import COMPRESSING_WALLS, Scene
 from sbopt.nlp import cache
 from sbopt.nlp.solver import IPOPT_OPTIONS, LBFGS, CompiledSolvers
 from sbopt.statics import ForceLayout, statics_system
+from sbopt.tolerances import DEFAULT
 
 __all__ = ["Mechanism", "FamilyNLP", "IPOPT_OPTIONS", "LBFGS", "scene_parameters", "independent_rows",
            "reduced_parameters", "reduced_bounds"]
@@ -50,14 +51,15 @@ class Mechanism:
     frictional: bool
 
 
-def independent_rows(G, x, p, lbg, ubg, x_ref, p_ref, tol: float = 1e-9) -> np.ndarray:
+def independent_rows(G, x, p, lbg, ubg, x_ref, p_ref, tol: float = DEFAULT.rank) -> np.ndarray:
     """Indices of the constraints to keep: all inequalities and a maximal independent set of equalities.
 
     The kinematics and statics have more equations than unknowns, with dependencies (always:
     the volume balance of the kinematic rows and, with frictionless walls, the x force sum;
     at the reference point: whatever the layout implies). IPOPT needs independent equalities,
     so a maximal independent set at the reference is kept (QR with column pivoting of the
-    equality Jacobian's transpose); the dropped rows are checked at the solution.
+    equality Jacobian's transpose; a pivot below ``tol`` times ``max(1, largest)`` is dependent,
+    :attr:`sbopt.tolerances.Tolerances.rank`); the dropped rows are checked at the solution.
     """
     import scipy.linalg
 
@@ -130,7 +132,7 @@ class FamilyNLP:
     """
 
     def __init__(self, family: Family, reference: Configuration, mechanism: Mechanism,
-                 x_ref: np.ndarray, p_ref: np.ndarray, angle_margin: float = 1e-6, options: dict | None = None,
+                 x_ref: np.ndarray, p_ref: np.ndarray, angle_margin: float = DEFAULT.angle_margin, options: dict | None = None,
                  objective: str = "stress", reduction: Reduction | None = None):
         self.family, self.reference, self.mechanism = family, reference, mechanism
         self.reduction = reduction

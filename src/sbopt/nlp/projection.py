@@ -16,6 +16,7 @@ from sbopt.nlp import cache
 from sbopt.nlp.problem import (_CACHEABLE, IPOPT_OPTIONS, LBFGS, independent_rows, reduced_bounds, reduced_parameters,
                                scene_parameters)
 from sbopt.scene import Scene
+from sbopt.tolerances import DEFAULT, Tolerances
 
 __all__ = ["Projection", "PROJECTION_OPTIONS"]
 
@@ -23,6 +24,10 @@ __all__ = ["Projection", "PROJECTION_OPTIONS"]
 #: layout is near; the 1000-iteration runs measured at 4x4 lattices / 3 reflections all ended in
 #: failure, so each of its two passes stops at 300.
 PROJECTION_OPTIONS = {**IPOPT_OPTIONS, "ipopt.max_iter": 300}
+
+#: Not a tolerance: the weight of ``|v|^2`` in the objective, which makes the velocities (free in a
+#: least-distance problem on ``theta``) unique without moving ``theta`` measurably.
+VELOCITY_WEIGHT = 1e-10
 
 
 def _cache_key(family, reference, reduction, scene):
@@ -95,7 +100,7 @@ class Projection:
             g.append(ca.vec(ca.SX(theta[i])))
             lbg.append(lo)
             ubg.append(hi)
-        obj = ca.sumsqr(th - t0) + 1e-10 * ca.sumsqr(v)
+        obj = ca.sumsqr(th - t0) + VELOCITY_WEIGHT * ca.sumsqr(v)
         self.nv = 2 * topo.n_domains
         G = ca.vertcat(*g)
         lbg, ubg = np.array(lbg, float), np.array(ubg, float)
@@ -116,8 +121,10 @@ class Projection:
         self.ubx = np.concatenate([th_upper, np.full(self.nv, np.inf)])
         self.lbg, self.ubg = lbg[keep], ubg[keep]
 
-    def __call__(self, scene: Scene, theta0: np.ndarray) -> tuple[np.ndarray, bool]:
-        """The admissible parameters nearest ``theta0`` (full vectors in and out) and whether found."""
+    def __call__(self, scene: Scene, theta0: np.ndarray, tol: Tolerances = DEFAULT) -> tuple[np.ndarray, bool]:
+        """The admissible parameters nearest ``theta0`` (full vectors in and out) and whether found (IPOPT
+        succeeded and the kinematic residual is within ``tol.kinematics`` of the velocity scale, the box
+        diagonal at the NLP's unit strain rate)."""
         red = self.reduction
         theta0 = np.asarray(theta0, float) if red is None else red.restrict(theta0)
         x0 = np.concatenate([theta0, np.zeros(self.nv)])
@@ -131,6 +138,6 @@ class Projection:
             g = np.asarray(self._g_all(x, pp)).ravel()
             viol = float(np.max(np.concatenate([[0.0], self._lb_all - g, g - self._ub_all])))
             theta = x[: self.n] if red is None else red.expand(x[: self.n])
-            if bool(solver.stats().get("success", False)) and viol <= 1e-9 * scene.box.size:
+            if bool(solver.stats().get("success", False)) and viol <= tol.kinematics * scene.box.size:
                 return theta, True
         return theta, False

@@ -16,6 +16,8 @@ import numpy as np
 
 __all__ = ["IPOPT_OPTIONS", "LBFGS", "CompiledSolvers"]
 
+#: IPOPT's own options (its convergence and warm-start settings are the solver's, not the package's
+#: tolerances: :mod:`sbopt.tolerances` decides what a solution is, e.g. ``nlp_violation``).
 IPOPT_OPTIONS = {
     "ipopt.print_level": 0,
     "ipopt.sb": "yes",
