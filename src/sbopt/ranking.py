@@ -37,11 +37,13 @@ from sbopt.nlp import OptimizationResult
 from sbopt.search.generate import generate_families
 from sbopt.search.run import DEFAULT_RETRIES, VERDICTS, Outcome, solve_families
 from sbopt.scene import Scene
+from sbopt.tolerances import DEFAULT
 
 __all__ = ["RankedConfiguration", "OptimumClass", "Ranking", "generate_families", "rank", "group_classes",
            "flat_parameters", "lattice_gap", "RTOL", "ATOL", "Outcome"]
 
-RTOL, ATOL = 1e-7, 1e-10
+#: The class tolerances, :attr:`sbopt.tolerances.Tolerances.e_rtol` and ``e_atol``.
+RTOL, ATOL = DEFAULT.e_rtol, DEFAULT.e_atol
 
 
 @dataclass(frozen=True)

@@ -49,6 +49,7 @@ from sbopt.families.base import Family
 from sbopt.lp import LP
 from sbopt.lp import solve as solve_lp
 from sbopt.scene import Box, Scene
+from sbopt.tolerances import DEFAULT, Tolerances
 
 __all__ = ["topology_verdict", "steepness_verdict", "segment_directions", "MAX_SIGN_CHOICES"]
 
@@ -88,10 +89,11 @@ def _vectors(family: Family, theta, Lx: float, Ly: float) -> np.ndarray:
     return np.concatenate(out) if out else np.zeros((0, 2))
 
 
-def segment_directions(family: Family, Lx: float, Ly: float, free: np.ndarray):
+def segment_directions(family: Family, Lx: float, Ly: float, free: np.ndarray, tol: Tolerances = DEFAULT):
     """``(d0, D)`` with the direction of every input segment ``d(theta) = d0 + D @ theta[free]``
     (``d0``: K x 2, ``D``: K x 2 x m), the other parameters held at ``theta0``; None when the
-    directions are not affine in ``theta[free]`` (checked at two further points)."""
+    directions are not affine in ``theta[free]`` (checked at two further points, to ``tol.roundoff`` of the
+    longer side)."""
     th0 = np.asarray(family.theta0, float)
     base = th0.copy()
     base[free] = 0.0
@@ -107,7 +109,7 @@ def segment_directions(family: Family, Lx: float, Ly: float, free: np.ndarray):
         th = th.copy()
         mixed = base.copy()
         mixed[free] = th[free]
-        if not np.allclose(_vectors(family, mixed, Lx, Ly), d0 + D @ th[free], atol=1e-12 * max(Lx, Ly)):
+        if not np.allclose(_vectors(family, mixed, Lx, Ly), d0 + D @ th[free], atol=tol.roundoff * max(Lx, Ly)):
             return None
     return d0, D
 
@@ -149,14 +151,15 @@ def _dy_signs(family: Family):
     return None if dirs is None else tuple(d[1] for d in dirs)
 
 
-def steepness_verdict(family: Family, scene: Scene) -> str | None:
+def steepness_verdict(family: Family, scene: Scene, tol: Tolerances = DEFAULT) -> str | None:
     """Why no parameter vector of ``family`` makes every segment steeper than ``phi`` in ``scene``
-    (then it is not realizable), or None (some does, or the test does not apply)."""
+    (then it is not realizable), or None (some does, or the test does not apply). A largest margin
+    above ``tol.roundoff`` times the longer side counts as some parameters doing it."""
     Lx, Ly, mu = scene.box.width, scene.box.height, scene.mu
     n = family.n_params
     slope_free = set(dict(family.meta).get("slope_free", ()))
     free = np.array([i for i in range(n) if i not in slope_free], int)
-    dirs = segment_directions(family, Lx, Ly, free)
+    dirs = segment_directions(family, Lx, Ly, free, tol)
     if dirs is None:
         return None
     d0, D = dirs
@@ -194,7 +197,7 @@ def steepness_verdict(family: Family, scene: Scene) -> str | None:
         res = solve_lp(LP(c, A, row_lo, row_hi, np.append(lo, -np.inf), np.append(hi, scale)))
         if res.status == "optimal":
             best = max(best, -res.objective)
-            if best > 1e-12 * scale:
+            if best > tol.roundoff * scale:
                 return None
         elif res.status == "error":
             return None  # no verdict without an answer
