@@ -36,6 +36,7 @@ import numpy as np
 
 from sbopt.detection.correlation import CorrelationCurve, DetectionError
 from sbopt.detection.peak import fit_peak
+from sbopt.tolerances import TINY
 
 __all__ = ["Bootstrap", "bootstrap", "block_weights"]
 
@@ -114,7 +115,7 @@ def bootstrap(curve: CorrelationCurve, n_boot: int = 200, seed=0, threshold: flo
     s = w @ curve._fold(curve.sums)
     d = w @ curve._fold(den)
     with np.errstate(invalid="ignore", divide="ignore"):
-        vals = np.where(d > 0, s / np.maximum(d, 1e-300), np.nan)
+        vals = np.where(d > 0, s / np.maximum(d, TINY), np.nan)
     ang = np.full(int(n_boot), np.nan)
     for b in range(int(n_boot)):
         try:

@@ -78,6 +78,7 @@ from sbopt.detection.segment_test import (  # noqa: F401 (admissible_mask: publi
     admissible_mask,
 )
 from sbopt.errors import InputError
+from sbopt.tolerances import DEFAULT as TOLERANCES
 
 __all__ = [
     "DetectionError",
@@ -124,7 +125,7 @@ def _angles(step_deg: float) -> np.ndarray:
     except (TypeError, ValueError):
         raise DetectionError(f"step_deg must be a number, got {step_deg!r}") from None
     n = 180.0 / step if step > 0 else float("nan")
-    if not (math.isfinite(n) and abs(n - round(n)) < 1e-9 and 4 <= round(n) <= 3600):
+    if not (math.isfinite(n) and abs(n - round(n)) < TOLERANCES.grid and 4 <= round(n) <= 3600):
         raise DetectionError(
             f"step_deg must divide 180 into 4 to 3600 equal steps (e.g. 0.5, 1, 2, 5), got {step_deg!r}"
         )

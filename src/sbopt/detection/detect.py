@@ -33,6 +33,7 @@ from sbopt.detection.peak import PeakFit, fit_curve, fit_peak, jackknife_peak
 from sbopt.detection.quality import Verdict, judge
 from sbopt.detection.smoothing import KernelChoice, check_kernel, default_kernel
 from sbopt.detection.width import BandWidth, band_width
+from sbopt.tolerances import TINY
 
 __all__ = ["DetectionResult", "detect", "detect_samples", "field_curve", "finish", "SYSTEMATIC_DEG"]
 
@@ -135,7 +136,7 @@ def _sample_angles(curve: CorrelationCurve, threshold: float) -> tuple:
         sel = curve.block_sample == s
         d = curve._fold(den[sel].sum(0))
         with np.errstate(invalid="ignore", divide="ignore"):
-            vals = np.where(d > 0, curve._fold(curve.sums[sel].sum(0)) / np.maximum(d, 1e-300), np.nan)
+            vals = np.where(d > 0, curve._fold(curve.sums[sel].sum(0)) / np.maximum(d, TINY), np.nan)
         try:
             out.append(fit_peak(curve.folded_angles_deg, vals, threshold=threshold).angle_deg)
         except DetectionError:

@@ -27,11 +27,12 @@ from pathlib import Path
 import numpy as np
 
 from sbopt.errors import InputError
+from sbopt.tolerances import DEFAULT as TOLERANCES
 
 __all__ = ["FieldError", "VelocityField", "load_field_npz", "save_field_npz", "is_grid_npz"]
 
-#: Relative tolerance on the spacing of a "uniform" grid.
-UNIFORM_RTOL = 1e-6
+#: Relative tolerance on the spacing of a "uniform" grid (:attr:`sbopt.tolerances.Tolerances.uniform_grid`).
+UNIFORM_RTOL = TOLERANCES.uniform_grid
 
 
 class FieldError(InputError):

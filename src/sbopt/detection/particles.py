@@ -43,6 +43,7 @@ import numpy as np
 
 from sbopt.detection.fields import VelocityField
 from sbopt.errors import InputError
+from sbopt.tolerances import DEFAULT as TOLERANCES, TINY
 
 __all__ = [
     "ParticleError",
@@ -264,7 +265,7 @@ def coarse_grain_frame(frame: ParticleFrame, kernel: float, x: np.ndarray, y: np
     rho = gy.T @ (m * gx)
     px = gy.T @ ((m * frame.vx[:, None]) * gx)
     py = gy.T @ ((m * frame.vy[:, None]) * gx)
-    floor = 1e-9 * float(rho.max()) if rho.max() > 0 else 1e-300
+    floor = TOLERANCES.density * float(rho.max()) if rho.max() > 0 else TINY
     den = np.maximum(rho, floor)
     return rho, px / den, py / den
 

@@ -41,6 +41,7 @@ import numpy as np
 from scipy.optimize import OptimizeWarning, curve_fit
 
 from sbopt.detection.correlation import CorrelationCurve, DetectionError
+from sbopt.tolerances import DEFAULT as TOLERANCES
 
 __all__ = ["PeakFit", "fit_peak", "fit_curve", "jackknife_peak", "fold_angle"]
 
@@ -90,7 +91,8 @@ def fit_peak(angles_deg, values, threshold: float = 0.5, min_points: int = 5) ->
     if not (0.0 <= threshold < 1.0):
         raise DetectionError(f"threshold must lie in [0, 1), got {threshold!r}")
     step = a[1] - a[0]
-    if abs(a[0]) > 1e-9 or abs(a[-1] - 90.0) > 1e-9 or np.max(np.abs(np.diff(a) - step)) > 1e-9:
+    tol = TOLERANCES.angle_deg
+    if abs(a[0]) > tol or abs(a[-1] - 90.0) > tol or np.max(np.abs(np.diff(a) - step)) > tol:
         raise DetectionError("fit_peak: angles must be the uniform folded grid from 0 to 90 degrees")
     ok = np.isfinite(v)
     if not ok.any() or np.nanmax(v) <= 0:

@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sbopt.tolerances import DEFAULT as TOLERANCES
+
 __all__ = ["admissible_mask", "DENSE_POINTS"]
 
 
@@ -46,8 +48,8 @@ def _offsets(theta: float, segment: float, dx: float, dy: float, shift=(0.0, 0.0
     ox = shift[1] + t * segment * math.cos(theta) / dx
     oy = shift[0] + t * segment * math.sin(theta) / dy
     # snap round-off so that exact grid offsets stay exact (cos(pi/2) is 6e-17, not 0)
-    ox = np.where(np.abs(ox - np.round(ox)) < 1e-9, np.round(ox), ox)
-    oy = np.where(np.abs(oy - np.round(oy)) < 1e-9, np.round(oy), oy)
+    ox = np.where(np.abs(ox - np.round(ox)) < TOLERANCES.grid, np.round(ox), ox)
+    oy = np.where(np.abs(oy - np.round(oy)) < TOLERANCES.grid, np.round(oy), oy)
     near = sorted(set(zip(np.rint(oy).astype(int).tolist(), np.rint(ox).astype(int).tolist())))
     fl_y, fl_x = np.floor(oy).astype(int), np.floor(ox).astype(int)
     corners_y = np.concatenate([fl_y, fl_y + (oy > fl_y)])

@@ -41,6 +41,7 @@ from shapely.ops import polygonize, unary_union
 from sbopt.detection.fields import VelocityField
 from sbopt.detection.particles import ParticleFrame, Particles
 from sbopt.errors import InputError
+from sbopt.tolerances import DEFAULT as TOLERANCES
 
 __all__ = ["SyntheticError", "synthetic_field", "domains_from_lines", "sample_particles"]
 
@@ -169,10 +170,10 @@ def domains_from_lines(box, lines: Sequence, slips: Sequence[float]):
         cuts.append(LineString([p0, p1]).intersection(outline))
         dirs.append((np.array([x0, y0], float), t))
     # snap to a tolerance relative to the box so that shared crossing points match
-    tol = 1e-9 * math.hypot(lx, ly)
+    tol = TOLERANCES.geometry * math.hypot(lx, ly)
     net = unary_union([outline.boundary] + [c for c in cuts if not c.is_empty])
     net = shapely.set_precision(net, tol)
-    polys = [p for p in polygonize(net) if p.area > 1e-12 * lx * ly]
+    polys = [p for p in polygonize(net) if p.area > TOLERANCES.roundoff * lx * ly]  # no slivers
     out = []
     for p in polys:
         q = p.representative_point()
@@ -205,8 +206,8 @@ def sample_particles(field: VelocityField, n: int, seed=None, noise: float = 0.0
     for t in idx:
         px = rng.uniform(x0, x1, n)
         py = rng.uniform(y0, y1, n)
-        fi = np.clip((px - x0) / field.dx, 0, field.nx - 1 - 1e-9)
-        fj = np.clip((py - y0) / field.dy, 0, field.ny - 1 - 1e-9)
+        fi = np.clip((px - x0) / field.dx, 0, field.nx - 1 - TOLERANCES.grid)  # inside the last cell
+        fj = np.clip((py - y0) / field.dy, 0, field.ny - 1 - TOLERANCES.grid)
         i, j = np.floor(fi).astype(int), np.floor(fj).astype(int)
         wx, wy = fi - i, fj - j
 

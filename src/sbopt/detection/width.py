@@ -39,6 +39,7 @@ import numpy as np
 
 from sbopt.detection.correlation import DetectionError, check_segment
 from sbopt.detection.segment_test import _mask, _offsets, _prepare, _region
+from sbopt.tolerances import DEFAULT as TOLERANCES
 
 __all__ = ["BandWidth", "band_width", "normal_chords"]
 
@@ -113,7 +114,7 @@ def band_width(intensity: np.ndarray, x, y, angle_deg: float, segment: float,
     nt = i_all.shape[0]
     pick = np.unique(np.linspace(0, nt - 1, min(nt, int(max_snapshots))).round().astype(int))
     angles = [float(angle_deg)]
-    if mirror and abs(math.fmod(angle_deg, 90.0)) > 1e-9:
+    if mirror and abs(math.fmod(angle_deg, 90.0)) > TOLERANCES.angle_deg:
         angles.append(180.0 - float(angle_deg))
     chords = []
     for t in pick:
