@@ -5,8 +5,7 @@ All of the rank command lives here (its flags and its run), so that it can grow 
 
 from __future__ import annotations
 
-from sbopt.cli.validate import integer, number, progress_enabled
-from sbopt.errors import InputError
+from sbopt.cli.validate import family_limits, integer, number, progress_enabled
 
 __all__ = ["add_parser", "run", "scene_from_args"]
 
@@ -43,14 +42,10 @@ def scene_from_args(args):
 def run(args) -> dict:
     from sbopt.ranking import rank
     from sbopt.resources import check_memory
-    from sbopt.search.generate import MAX_CELLS, MAX_REFLECTIONS, check_size, estimate_memory
+    from sbopt.search.generate import estimate_memory
     from sbopt.search.run import default_workers
 
-    for flag, v, top in (("--max-cells", args.max_cells, MAX_CELLS), ("--max-reflections", args.max_reflections,
-                                                                      MAX_REFLECTIONS)):
-        if v > top:
-            raise InputError(f"{flag} must be <= {top}, got {v}")
-    check_size(args.max_cells, args.max_reflections)
+    family_limits(args.max_cells, args.max_reflections)
     workers = default_workers() if args.workers is None else args.workers
     check_memory(estimate_memory(args.max_cells, workers), f"rank --max-cells {args.max_cells} with {workers} "
                  "process(es)", "lower --max-cells or --workers")

@@ -246,6 +246,18 @@ def check_bands(bands: Any, what: str = "bands", wall_vertices: bool = False) ->
     return out
 
 
+def family_limits(max_cells: int, max_reflections: int) -> int:
+    """``--max-cells`` and ``--max-reflections`` within the ranking's limits (an InputError names the
+    flag), checked before any family is built; returns the number of families a ranking solves."""
+    from sbopt.search.generate import MAX_CELLS, MAX_REFLECTIONS, check_size
+
+    for flag, v, top in (("--max-cells", max_cells, MAX_CELLS), ("--max-reflections", max_reflections,
+                                                                 MAX_REFLECTIONS)):
+        if v > top:
+            raise InputError(f"{flag} must be <= {top}, got {v}")
+    return check_size(max_cells, max_reflections)
+
+
 def progress_enabled(args) -> bool:
     """A progress bar only on a terminal, and never with ``--no-progress``."""
     return not getattr(args, "no_progress", False) and sys.stderr.isatty()
