@@ -74,3 +74,49 @@ def test_check_memory_arithmetic():
         check_memory(1000, "x", "y")  # at the limit: accepted
         with pytest.raises(Exception, match="more than the memory limit"):
             check_memory(1001, "x", "y")
+
+
+SCENE = Path(__file__).resolve().parents[1] / "models" / "scenes" / "paper-frictionless.toml"
+
+
+def test_catalogue_huge_sweep_refused(capsys):
+    # 10^9 scenes x 22 families: the rankings held until the catalogue is written cannot fit
+    _refused(["catalogue", SCENE, "--aspect-range", "0.5:2:1000000000", "--out", "unused", "--no-progress"], capsys,
+             "--aspect-range")
+
+
+def test_catalogue_honours_max_memory(tmp_path, capsys):
+    argv = ["catalogue", SCENE, "--aspect-range", "0.8:1.2:2", "--max-cells", "1", "--max-reflections", "0",
+            "--workers", "1", "--no-figures", "--no-progress", "--out", tmp_path / "cat"]
+    # one ranking process needs at least 150 MB (sbopt.search.generate.estimate_memory): not within 1 MB
+    _refused(["--max-memory", "1M"] + argv, capsys, "--max-cells")
+    assert not (tmp_path / "cat").exists()
+    # accepted at the default limit: two scenes ranked, the files written
+    assert main([str(a) for a in argv]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["scenes"] == 2 and (tmp_path / "cat" / "catalogue.json").is_file()
+
+
+@pytest.mark.parametrize("spec", ["1:2:inf", "1:2:nan", "1:2:1e12", "1:2:0", "1:2:2.5"])
+def test_catalogue_range_counts_are_checked_before_anything_is_made(spec, capsys):
+    # these were exit 1 (OverflowError, ValueError, a 7 TiB linspace): bad input, named, exit 2
+    t0 = time.perf_counter()
+    code = main(["catalogue", str(SCENE), "--aspect-range", spec, "--out", "unused", "--no-progress"])
+    _, err = capsys.readouterr()
+    assert code == 2 and "--aspect-range" in err and len(err.strip().splitlines()) == 1
+    assert time.perf_counter() - t0 < 5.0
+
+
+def test_catalogue_estimate_arithmetic():
+    from sbopt.catalogue import ENTRY_BYTES, SCENE_BYTES, estimate_memory, processes, range_size
+    from sbopt.search.generate import estimate_memory as ranking_memory
+
+    # local processes: none with a scheduler, one when serial, else at most one per scene
+    assert processes(None, "tcp://x:8786", 100) == 0 and processes(1, None, 100) == 1
+    assert processes(8, None, 3) == 3 and processes(8, None, 1) == 1
+    per = ranking_memory(3, 1)
+    assert per == 150 * 2**20  # 16 * 3^2 - 80 = 64 MB < 150 MB: the floor
+    n, fam = 1000, 22
+    assert estimate_memory(n, fam, 3, workers=2) == 2 * per + n * (SCENE_BYTES + fam * ENTRY_BYTES)
+    assert estimate_memory(n, fam, 3, scheduler="tcp://x:8786") == n * (SCENE_BYTES + fam * ENTRY_BYTES)
+    assert range_size("0.5:2:7", "--aspect-range") == 7 and range_size("0.3", "--mu-range") == 1

@@ -32,7 +32,8 @@ from sbopt.families.spec import family_from_spec
 from sbopt.ranking import RankedConfiguration, Ranking, rank
 from sbopt.scene import Scene
 
-__all__ = ["Catalogue", "sweep", "write_catalogue", "read_catalogue", "rebuild", "parse_range", "SCHEMA"]
+__all__ = ["Catalogue", "sweep", "write_catalogue", "read_catalogue", "rebuild", "parse_range", "range_size",
+           "processes", "estimate_memory", "SCHEMA", "SCENE_BYTES", "ENTRY_BYTES"]
 
 SCHEMA = "sbopt.catalogue/1"
 
@@ -63,17 +64,70 @@ class Catalogue:
         return cls(tuple(Ranking.from_dict(r) for r in d["rankings"]), dict(d["settings"]))
 
 
-def parse_range(text: str, name: str) -> np.ndarray:
-    """``"A:B:N"`` -> N points from A to B (``"A"`` alone: one point)."""
+#: The most points a range may have (the memory estimate refuses far fewer; this keeps the counts finite).
+MAX_POINTS = 10**9
+
+
+def _range_parts(text: str, name: str) -> tuple[float, float, int]:
+    """``"A:B:N"`` -> ``(A, B, N)`` checked (``"A"`` alone: ``(A, A, 1)``), nothing allocated."""
     try:
         parts = [float(p) for p in text.split(":")]
     except ValueError:
         raise InputError(f"{name} must be A:B:N or a single number, got {text!r}") from None
+    if not all(np.isfinite(parts)):
+        raise InputError(f"{name} must hold finite numbers, got {text!r}")
     if len(parts) == 1:
-        return np.array(parts)
-    if len(parts) != 3 or parts[2] != int(parts[2]) or parts[2] < 1 or not all(np.isfinite(parts)):
-        raise InputError(f"{name} must be A:B:N with N an integer >= 1, got {text!r}")
-    return np.linspace(parts[0], parts[1], int(parts[2]))
+        return parts[0], parts[0], 1
+    if len(parts) != 3 or parts[2] != int(parts[2]) or not 1 <= parts[2] <= MAX_POINTS:
+        raise InputError(f"{name} must be A:B:N with N an integer from 1 to {MAX_POINTS:.0e}, got {text!r}")
+    return parts[0], parts[1], int(parts[2])
+
+
+def range_size(text: str, name: str) -> int:
+    """How many points :func:`parse_range` gives, without making them.
+
+    >>> range_size("0.5:2:1000000000", "--aspect-range"), range_size("0.3", "--mu-range")
+    (1000000000, 1)
+    """
+    return _range_parts(text, name)[2]
+
+
+def parse_range(text: str, name: str) -> np.ndarray:
+    """``"A:B:N"`` -> N points from A to B (``"A"`` alone: one point)."""
+    a, b, n = _range_parts(text, name)
+    return np.linspace(a, b, n)
+
+
+#: Bytes a sweep holds per scene (the scene, its task and its ranking's frame) and per (scene, family)
+#: entry of the rankings, until the catalogue is written: the rankings as returned, as objects, as
+#: dicts again and as JSON text, 7.6 to 9.5 kB per entry measured with tracemalloc (1x1 / 1, 2x2 / 0,
+#: 3x3 / 2); 12 kB leaves a margin.
+SCENE_BYTES, ENTRY_BYTES = 4096, 12288
+
+
+def processes(workers: int | None, scheduler: str | None, n_scenes: int) -> int:
+    """Local processes that rank at once: none with a Dask ``scheduler`` (the cluster ranks), one when
+    serial, else the pool's size (``workers``, default all cores) but no more than the scenes."""
+    if scheduler:
+        return 0
+    if workers == 1 or n_scenes == 1:
+        return 1
+    return max(1, min(int(workers or os.cpu_count() or 1), int(n_scenes)))
+
+
+def estimate_memory(n_scenes: int, n_families: int, max_cells: int, workers: int | None = None,
+                    scheduler: str | None = None) -> float:
+    """Peak bytes of a sweep of ``n_scenes`` rankings of ``n_families`` families: each local process's
+    ranking (:func:`sbopt.search.generate.estimate_memory`) and everything held until the catalogue is
+    written (:data:`SCENE_BYTES`, :data:`ENTRY_BYTES`). Its work is ``n_scenes * n_families`` solves.
+
+    >>> round(estimate_memory(10**6, 22, 3, workers=2) / 2**30, 1)   # the rankings held dominate
+    255.9
+    """
+    from sbopt.search.generate import estimate_memory as ranking_memory
+
+    per = ranking_memory(max_cells, 1)
+    return per * processes(workers, scheduler, n_scenes) + float(n_scenes) * (SCENE_BYTES + n_families * ENTRY_BYTES)
 
 
 def _rank_task(scene_dict: dict, max_cells: int, max_reflections: int) -> dict:
@@ -115,7 +169,7 @@ def sweep(base: Scene, aspects: Sequence[float], mus: Sequence[float] | None = N
     else:
         from concurrent.futures import ProcessPoolExecutor, as_completed as done
 
-        with ProcessPoolExecutor(max_workers=workers or os.cpu_count()) as pool:
+        with ProcessPoolExecutor(max_workers=processes(workers, None, len(args))) as pool:
             futs = {pool.submit(_rank_task, *a): i for i, a in enumerate(args)}
             for fut in done(futs):
                 results[futs[fut]] = fut.result()

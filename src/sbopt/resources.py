@@ -66,6 +66,8 @@ def memory_limit(limit: int | None):
 
 
 def format_bytes(n: float) -> str:
+    if n >= 2**50:
+        return f"{n / 2**40:.3g} TiB"
     for unit, f in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
         if n >= f:
             return f"{n / f:.1f} {unit}"

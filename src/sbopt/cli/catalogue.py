@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sbopt.cli.validate import input_file, integer, output_dir, progress_enabled, write_figure
+from sbopt.cli.validate import family_limits, input_file, integer, output_dir, progress_enabled, write_figure
 from sbopt.errors import InputError
 
 __all__ = ["add_parser", "run"]
@@ -20,8 +20,10 @@ def add_parser(sub):
     c.add_argument("--format", dest="figure_format", choices=("png", "pdf", "svg"), default="png",
                    help="file format of the figures (default png)")
     c.add_argument("--no-figures", action="store_true", help="write only catalogue.json and summary.csv")
-    c.add_argument("--max-cells", type=integer("--max-cells", low=0), default=3)
-    c.add_argument("--max-reflections", type=integer("--max-reflections", low=0), default=2)
+    c.add_argument("--max-cells", type=integer("--max-cells", low=0), default=3,
+                   help="lattices q x r with q, r <= N in every ranking (default 3)")
+    c.add_argument("--max-reflections", type=integer("--max-reflections", low=0), default=2,
+                   help="reflecting paths with up to K reflections in every ranking (default 2)")
     c.add_argument("--workers", type=integer("--workers", low=1), default=None,
                    help="local processes, >= 1 (default: all cores; 1: serial)")
     c.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
@@ -45,11 +47,38 @@ def _figures(cat, args) -> dict:
     return files
 
 
+#: The flags of the three ranges a sweep multiplies.
+RANGES = (("aspect_range", "--aspect-range"), ("mu_range", "--mu-range"), ("wall_friction_range", "--wall-friction-range"))
+
+
+def _count(n: int) -> str:
+    return str(n) if n < 10**9 else f"{n:.3g}"
+
+
+def check_size(args) -> None:
+    """Refuse (exit 2) a sweep whose peak memory (:func:`sbopt.catalogue.estimate_memory`) exceeds the limit:
+    counted from the flags (scenes x families, local processes) before anything is built."""
+    from sbopt.catalogue import estimate_memory, processes, range_size
+    from sbopt.resources import check_memory
+
+    n_fam = family_limits(args.max_cells, args.max_reflections)
+    n = 1
+    for attr, flag in RANGES:
+        text = getattr(args, attr)
+        n *= range_size(text, flag) if text else 1
+    procs = processes(args.workers, args.scheduler, n)
+    check_memory(estimate_memory(n, n_fam, args.max_cells, args.workers, args.scheduler),
+                 f"catalogue of {_count(n)} scene(s) x {n_fam} families ({_count(n * n_fam)} family solves) with {procs} local "
+                 "process(es)", "use fewer points in --aspect-range, --mu-range and --wall-friction-range, a lower "
+                 "--max-cells, or fewer --workers")
+
+
 def run(args) -> dict:
     from sbopt.catalogue import parse_range, sweep, write_catalogue
     from sbopt.scene import Scene
 
     base = Scene.from_toml(input_file(args.scene, "SCENE"))
+    check_size(args)  # before the ranges are made: --aspect-range 1:2:1e12 is refused, not allocated
     aspects = parse_range(args.aspect_range, "--aspect-range")
     if np.any(aspects <= 0):
         raise InputError(f"--aspect-range must be > 0, got {args.aspect_range}")
