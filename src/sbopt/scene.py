@@ -38,6 +38,7 @@ else:  # pragma: no cover
 __all__ = [
     "SceneError",
     "Box",
+    "LENGTH_RANGE",
     "Material",
     "Walls",
     "Loading",
@@ -85,16 +86,34 @@ def _nonnegative(name: str, value: Any) -> float:
     return v
 
 
+#: The sides a box may have (see :class:`Box`).
+LENGTH_RANGE = (2.0**-500, 2.0**500)
+
+
+def _length(name: str, value: Any) -> float:
+    v = _positive(name, value)
+    lo, hi = LENGTH_RANGE
+    if not lo <= v <= hi:
+        raise SceneError(f"{name} must lie within {lo:.3g} and {hi:.3g} (a product of two lengths stays a "
+                         f"normal float), got {v:g}")
+    return v
+
+
 @dataclass(frozen=True)
 class Box:
-    """The sample ``[0, width] x [0, height]``; ``aspect = tan(beta) = height / width``."""
+    """The sample ``[0, width] x [0, height]``; ``aspect = tan(beta) = height / width``.
+
+    Each side lies within :data:`LENGTH_RANGE` (``2^-500`` to ``2^500``, about ``3e-151`` to ``3e150``):
+    areas, centroids and crossings multiply two lengths, and such products then stay normal floats
+    with room to spare (``2^-1000`` to ``2^1001``; a float holds ``2^-1022`` to ``2^1024``).
+    """
 
     width: float = 1.0
     height: float = 1.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "width", _positive("scene.width", self.width))
-        object.__setattr__(self, "height", _positive("scene.height", self.height))
+        object.__setattr__(self, "width", _length("scene.width", self.width))
+        object.__setattr__(self, "height", _length("scene.height", self.height))
 
     @property
     def aspect(self) -> float:
