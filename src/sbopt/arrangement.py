@@ -13,6 +13,7 @@ linework into faces (with holes where a closed band floats in the box).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -126,8 +127,16 @@ def _walls_of(p: np.ndarray, box: Box) -> list[str]:
     return out
 
 
+def _point(p: np.ndarray, scale: float = 1.0) -> str:
+    return f"({p[0] * scale:.12g}, {p[1] * scale:.12g})"
+
+
 def _crossings(segs: np.ndarray, tol: float) -> list[tuple[int, int, np.ndarray]]:
-    """Intersection points of all pairs of segments (crossings and touches)."""
+    """Intersection points of all pairs of segments (crossings and touches).
+
+    The arithmetic runs on the coordinates scaled by a power of two to at most 1 (exact: the same
+    bits as unscaled wherever those neither overflow nor underflow), so that the products of two
+    lengths stay normal floats in a box 1e150 or 1e-150 wide."""
     lines = shapely.linestrings(segs)
     tree = shapely.STRtree(lines)
     pairs = tree.query(lines, predicate="dwithin", distance=tol)
@@ -135,6 +144,8 @@ def _crossings(segs: np.ndarray, tol: float) -> list[tuple[int, int, np.ndarray]
     keep = i < j
     i, j = i[keep], j[keep]
     out = []
+    unit = 2.0 ** -math.frexp(float(np.max(np.abs(segs), initial=0.0)) or 1.0)[1]
+    segs, tol = segs * unit, tol * unit
     p, r = segs[i, 0], segs[i, 1] - segs[i, 0]
     q, s = segs[j, 0], segs[j, 1] - segs[j, 0]
     cross = r[:, 0] * s[:, 1] - r[:, 1] * s[:, 0]
@@ -142,7 +153,7 @@ def _crossings(segs: np.ndarray, tol: float) -> list[tuple[int, int, np.ndarray]
     ls = np.hypot(s[:, 0], s[:, 1])
     qp = q - p
     for k in range(len(i)):
-        if abs(cross[k]) <= 1e-12 * lr[k] * ls[k]:
+        if abs(cross[k]) <= TOLERANCES.roundoff * lr[k] * ls[k]:
             # parallel: collinear overlap is an error, touching end points are nodes anyway
             dist = abs(qp[k, 0] * r[k, 1] - qp[k, 1] * r[k, 0]) / lr[k]
             if dist <= tol:
@@ -152,14 +163,14 @@ def _crossings(segs: np.ndarray, tol: float) -> list[tuple[int, int, np.ndarray]
                 if (hi - lo) * lr[k] > tol:
                     raise ConfigurationError(
                         f"segments {i[k]} and {j[k]} overlap along a length "
-                        f"(repeated or collinear overlapping segments at {tuple(np.round(p[k] + lo * r[k], 12))})"
+                        f"(repeated or collinear overlapping segments at {_point(p[k] + lo * r[k], 1 / unit)})"
                     )
             continue
         t = (qp[k, 0] * s[k, 1] - qp[k, 1] * s[k, 0]) / cross[k]
         u = (qp[k, 0] * r[k, 1] - qp[k, 1] * r[k, 0]) / cross[k]
         et, eu = tol / lr[k], tol / ls[k]
         if -et <= t <= 1 + et and -eu <= u <= 1 + eu:
-            out.append((int(i[k]), int(j[k]), p[k] + np.clip(t, 0, 1) * r[k]))
+            out.append((int(i[k]), int(j[k]), (p[k] + np.clip(t, 0, 1) * r[k]) / unit))
     return out
 
 
@@ -219,10 +230,10 @@ def build_arrangement(box: Box, bands, tol: float = DEFAULT_TOL) -> Arrangement:
     for a, c, b, vi in seg_vertices:
         ra, rc = cl.find(a), cl.find(c)
         if ra == rc:
-            raise ConfigurationError(f"band {b}: a segment has zero length at {tuple(rep(a))}")
+            raise ConfigurationError(f"band {b}: a segment has zero length at {_point(rep(a))}")
         key = frozenset((ra, rc))
         if key in seen:
-            raise ConfigurationError(f"band {b}: segment {tuple(rep(a))} -> {tuple(rep(c))} is repeated")
+            raise ConfigurationError(f"band {b}: segment {_point(rep(a))} -> {_point(rep(c))} is repeated")
         seen[key] = len(segs)
         pa, pc = rep(a), rep(c)
         common = set(_walls_of(pa, box)) & set(_walls_of(pc, box))
@@ -309,7 +320,7 @@ def build_arrangement(box: Box, bands, tol: float = DEFAULT_TOL) -> Arrangement:
         lf, rf = left_of.get((u, v)), left_of.get((v, u))
         if lf is None or rf is None or lf == rf:
             raise ConfigurationError(
-                f"band {min(bs)}: the segment {tuple(nodes[u])} -> {tuple(nodes[v])} "
+                f"band {min(bs)}: the segment {_point(nodes[u])} -> {_point(nodes[v])} "
                 "does not separate two domains"
             )
         band_faces.append((lf, rf))
