@@ -103,6 +103,22 @@ class Segment:
         return 0 if t[0] * t[1] == 0 else (1 if t[0] * t[1] > 0 else -1)
 
 
+def centroid(polygon: Polygon, box) -> tuple[float, float]:
+    """The centroid of ``polygon`` in ``box``, computed in box fractions ``(x / Lx, y / Ly)`` and scaled back
+    (an affine map commutes with the centroid): its products of coordinates neither overflow in a box
+    1e150 wide nor underflow in one 1e-150 wide.
+
+    >>> from sbopt.scene import Box
+    >>> centroid(Polygon([(0, 0), (3e150, 0), (0, 3e150)]), Box(3e150, 3e150))
+    (1e+150, 1e+150)
+    """
+    import shapely
+
+    scale = np.array([box.width, box.height])
+    cx, cy = shapely.transform(polygon, lambda c: c / scale).centroid.coords[0]
+    return float(cx * box.width), float(cy * box.height)
+
+
 @dataclass(frozen=True)
 class Domain:
     """A rigid domain: its polygon and its wall contacts (``{wall: length}``)."""

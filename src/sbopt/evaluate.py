@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from sbopt.configuration import Configuration
+from sbopt.configuration import Configuration, centroid
 from sbopt.kinematics import kinematic_system, slip_system, solve_kinematics, wall_slip_system
 from sbopt.mechanisms import sign_patterns
 from sbopt.scene import COMPRESSING_WALLS, Scene
@@ -103,7 +103,7 @@ class Evaluation:
                 {
                     "index": d.index,
                     "area": d.area,
-                    "centroid": list(d.polygon.centroid.coords[0]),
+                    "centroid": list(centroid(d.polygon, config.box)),
                     "contacts": dict(d.contacts),
                     "velocity": None if self.velocities is None else self.velocities[d.index].tolist(),
                 }
@@ -223,8 +223,13 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
     for j, (kind, idx) in enumerate(layout.static):
         if kind == "contact":
             fric[idx] = f[K + len(layout.comp) + j]
-    edot = float(scene.mu * np.sum(Nseg * np.abs(slip)) + scene.wall_friction * np.sum(Ncon * np.abs(wslip)))
-    e = edot / scene.power_scale
+    # e = Edot / (|eps| sigma_xx V) from forces and slips in units of fscale and vscale, whose product over
+    # the power scale is the diagonal^2 / V = Lx / Ly + Ly / Lx: no product of two box-sized numbers (a box
+    # 1e154 wide has Edot ~ 1e308); the rate itself is e times the power scale (inf where that overflows)
+    work = scene.mu * np.sum((Nseg / fscale) * np.abs(slip / vscale))
+    work += scene.wall_friction * np.sum((Ncon / fscale) * np.abs(wslip / vscale))
+    e = float(work) * (scene.box.width / scene.box.height + scene.box.height / scene.box.width)
+    edot = e * scene.power_scale
     F = sum(Ncon[c] for c, (_, w) in enumerate(topo.contacts) if w in COMPRESSING_WALLS)
     sigma_yy = F / (2 * scene.box.width)
     if not determinate:
