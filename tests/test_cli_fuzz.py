@@ -13,7 +13,6 @@ examples is bounded so the module runs in well under a minute.
 from __future__ import annotations
 
 import json
-import math
 
 import numpy as np
 import pytest
@@ -213,12 +212,13 @@ def test_nonfinite_result_is_one_line_exit_1(capsys):
     assert code == 1 and "stress_ratio" in err
 
 
-def test_huge_box_is_one_line(tmp_path, capsys):
+def test_huge_box_is_a_result(tmp_path, capsys):
+    # was exit 1 (the centroid overflowed); the same layout on a unit box scaled: tests/test_box_scale.py
     f = tmp_path / "big.json"
     f.write_text(json.dumps({"scene": {"width": 1e150, "height": 1e150, "mu": 0.3},
                              "bands": [[[0, 0], [1e150, 1e150]]]}))
-    check_contract(["evaluate", f], capsys)
-    assert math.isfinite(1e150)
+    code, out, _ = check_contract(["evaluate", f], capsys)
+    assert code == 0 and json.loads(out)["outcome"] == "ok"
 
 
 @pytest.mark.parametrize("text", [
