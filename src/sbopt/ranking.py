@@ -37,11 +37,13 @@ from sbopt.nlp import OptimizationResult
 from sbopt.search.generate import generate_families
 from sbopt.search.run import DEFAULT_RETRIES, VERDICTS, Outcome, solve_families
 from sbopt.scene import Scene
+from sbopt.tolerances import DEFAULT, TINY
 
 __all__ = ["RankedConfiguration", "OptimumClass", "Ranking", "generate_families", "rank", "group_classes",
            "flat_parameters", "lattice_gap", "RTOL", "ATOL", "Outcome"]
 
-RTOL, ATOL = 1e-7, 1e-10
+#: The class tolerances, :attr:`sbopt.tolerances.Tolerances.e_rtol` and ``e_atol``.
+RTOL, ATOL = DEFAULT.e_rtol, DEFAULT.e_atol
 
 
 @dataclass(frozen=True)
@@ -202,12 +204,6 @@ def flat_parameters(family: Family, theta, scene: Scene, e: float, delta: float 
     return tuple(flat)
 
 
-#: A segment whose slip is below this fraction of the mechanism's largest slip does not slide (the
-#: NLP's slips are accurate to about 1e-8 of the largest; measured: the non-sliding lenses of a
-#: branched layout that collapsed onto the X slip 1e-10 to 4e-9 of it).
-SLIDING_RTOL = 1e-6
-
-
 def _layout_of(res: OptimizationResult):
     """``(configuration, evaluation)`` of the layout a result stands for: a degenerate boundary solution
     stands for the smaller layout it became."""
@@ -222,7 +218,7 @@ def _skeleton(res: OptimizationResult) -> str | None:
     if cfg is None or ev is None or ev.segment_slip is None or len(ev.segment_slip) != len(cfg.segments):
         return None
     slip = np.abs(np.asarray(ev.segment_slip, float))
-    return cfg.canonical_key(sliding=slip > SLIDING_RTOL * max(float(slip.max(initial=0.0)), 1e-300))
+    return cfg.canonical_key(sliding=slip > DEFAULT.sliding * max(float(slip.max(initial=0.0)), TINY))
 
 
 def _dedupe(solved, rtol: float = RTOL, atol: float = ATOL):

@@ -40,6 +40,7 @@ import numpy as np
 from sbopt.box import CORNER_MAP, CORNER_UNIT, FLIP, TRANSFORMS, WALL_MAP, transform_point
 from sbopt.families.base import CORNER_MARGIN, Family, wall_point
 from sbopt.families.symmetry import Symmetry
+from sbopt.tolerances import DEFAULT
 
 __all__ = ["Node", "Template", "TEMPLATES", "template_family", "template_symmetries", "branched_family",
            "branched_families"]
@@ -169,8 +170,9 @@ def _parameters(template: Template):
     return names, slots
 
 
-def template_symmetries(template: Template, tol: float = 1e-9) -> tuple[Symmetry, ...]:
-    """The box transforms mapping the template onto itself, as affine maps of its parameters."""
+def template_symmetries(template: Template, tol: float = DEFAULT.geometry) -> tuple[Symmetry, ...]:
+    """The box transforms mapping the template onto itself, as affine maps of its parameters (default
+    positions compared within ``tol``, in units of the box)."""
     names, slots = _parameters(template)
     n = len(names)
     nodes = {nd.name: nd for nd in template.nodes}
