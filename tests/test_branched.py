@@ -94,6 +94,21 @@ def test_branched_optimum_meets_the_issue_bounds(aspect, name, bound):
         assert ev.stress_ratio < float(theory.x_stress_ratio(aspect, MU)) - 1e-3
 
 
+def test_in_the_paper_space_only_the_x_has_no_wall_slip():
+    """The paper's statement, within its class (the EVALUATOR at each ranked configuration's bands,
+    tan(beta) = 0.7, lattices up to 2 x 2 and paths up to 2 reflections): every configuration but the X
+    slips somewhere along a wall."""
+    sc = frictional(0.7)
+    r = rank(sc, max_cells=2, max_reflections=2, progress=False, workers=2)
+    for c in r.configurations:
+        ev = evaluate(sc, Configuration.from_bands(sc.box, c.bands))
+        slip = 0.0 if ev.contact_slip is None or not len(ev.contact_slip) else float(np.max(np.abs(ev.contact_slip)))
+        if c.family == "X":
+            assert slip <= 1e-9
+        else:
+            assert slip > 1e-6, c.family
+
+
 def test_x_half_x_has_no_wall_slip_at_its_optimum():
     """The paper: "the X is the only configuration without wall slip" (within its class). The
     EVALUATOR at the branched optimum at tan(beta) = 0.7 finds every wall contact sticking: the
