@@ -25,7 +25,7 @@ import numpy as np
 
 from sbopt.configuration import Configuration
 
-__all__ = ["Geometry", "node_positions", "geometry"]
+__all__ = ["Geometry", "node_positions", "geometry", "edge_advances"]
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: equality is identity, hash works
@@ -86,3 +86,27 @@ def geometry(config: Configuration, vertices, Lx, Ly) -> Geometry:
             total = total + _sqrt(dx * dx + dy * dy)
         clen.append(total)
     return Geometry(P, normals, tangents, lengths, clen)
+
+
+def edge_advances(config: Configuration, nodes) -> list:
+    """``(P[v] - P[u]) . t_ref`` for every band segment and wall contact edge ``u -> v`` of ``config``.
+
+    ``t_ref`` is the edge's unit tangent in ``config`` itself and ``nodes`` are positions (numbers
+    or CasADi expressions, :func:`node_positions`); each advance is the edge's length in
+    ``config`` and stays positive as long as no edge shrinks to zero or turns over.
+
+    Examples
+    --------
+    >>> from sbopt.scene import Box
+    >>> c = Configuration.from_bands(Box(1.0, 1.0), [[(0, 0), (1, 1)]])
+    >>> [round(float(a), 6) for a in edge_advances(c, [tuple(p) for p in c.nodes])]
+    [1.414214, 1.0, 1.0, 1.0, 1.0]
+    """
+    out = []
+    ref = config.nodes
+    edges = [s.nodes for s in config.segments] + [e for c in config.contacts for e in c.edges]
+    for u, v in edges:
+        tx, ty = ref[v][0] - ref[u][0], ref[v][1] - ref[u][1]
+        L = float(np.hypot(tx, ty))
+        out.append((nodes[v][0] - nodes[u][0]) * (tx / L) + (nodes[v][1] - nodes[u][1]) * (ty / L))
+    return out

@@ -35,6 +35,11 @@ class Tolerances:
     angle_deg : angles closer than this (in degrees) are equal (uniform angle grids, mirror lines).
     strict : the margin that turns a strict inequality into a closed bound (``x > a`` as
         ``x >= a + strict * scale``), e.g. the X curve's ``tan(beta) > mu``.
+    min_length : in an NLP that keeps its topology (:attr:`sbopt.families.base.Family.keep_topology`),
+        every band segment and wall contact edge ``u -> v`` of the reference layout keeps
+        ``(P[v] - P[u]) . t_ref >= min_length * diagonal``: no segment shrinks to zero or flips,
+        so crossings stay inside the segments they lie on and the vertices on a wall keep their
+        order. Small against any segment of a useful layout, large against the NLP's accuracy.
     """
 
     geometry: float = 1e-9
@@ -43,6 +48,7 @@ class Tolerances:
     slip: float = 1e-9
     angle_deg: float = 1e-9
     strict: float = 1e-9
+    min_length: float = 1e-4
 
     def length(self, box) -> float:
         """The geometric tolerance as a length in ``box`` (anything with a ``size``, the diagonal)."""

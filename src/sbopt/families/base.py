@@ -51,6 +51,11 @@ class Family:
     constraints : ``constraints(theta) -> list of (expr, lo, hi)``.
     symmetries : the box transforms that map the family onto itself, as affine maps of
         ``theta`` (:class:`sbopt.families.symmetry.Symmetry`); empty when none is declared.
+    keep_topology : the NLP keeps the reference layout's topology explicitly: every band segment
+        and wall contact edge keeps its direction and a minimum length
+        (:attr:`sbopt.tolerances.Tolerances.min_length`). Families with interior vertices or
+        junctions need it (their segments can shrink to nothing or flip, and crossings leave the
+        segments they lie on); families whose vertices are on the walls keep it by construction.
     """
 
     name: str
@@ -63,6 +68,7 @@ class Family:
     constraints: Callable[[Sequence[Any]], list] = field(default=lambda theta: [], compare=False, repr=False)
     meta: tuple = ()
     symmetries: tuple = field(default=(), compare=False, repr=False)
+    keep_topology: bool = False
 
     @property
     def n_params(self) -> int:

@@ -11,7 +11,10 @@ Constraints: kinematics and force balance (equalities, the same builders as the
 evaluator), the slip of every band and sliding wall contact of the fixed sign of
 the mechanism (sticking contacts: zero slip), ``N >= 0`` (bounds), friction cones,
 ``sin(alpha) - mu cos(alpha) >= margin`` on sliding segments (``alpha > phi``), and
-the family's own conditions (bounds keep vertices a margin away from corners).
+the family's own conditions (bounds keep vertices a margin away from corners), and, for a
+family that keeps its topology (``Family.keep_topology``: interior vertices, junctions), every
+band segment and wall contact edge ``u -> v`` of the reference advancing along its reference
+tangent by at least ``Tolerances.min_length`` of the box diagonal (:func:`add_topology`).
 Objective: ``e = Edot / (|eps| sigma_xx V)``. On the feasible set the energy balance
 makes it equal to ``sigma_yy / sigma_xx - 1`` (wall power = dissipation), which is linear
 in the forces; that form is the default (``objective="stress"``): it converges where the
@@ -31,14 +34,15 @@ import numpy as np
 from sbopt.configuration import Configuration
 from sbopt.families.base import Family
 from sbopt.families.symmetry import Reduction
-from sbopt.geometry import geometry
+from sbopt.geometry import edge_advances, geometry
 from sbopt.kinematics import kinematic_system, slip_system, wall_slip_system
 from sbopt.scene import COMPRESSING_WALLS, Scene
 from sbopt.nlp import cache
 from sbopt.nlp.solver import IPOPT_OPTIONS, LBFGS, CompiledSolvers
 from sbopt.statics import ForceLayout, statics_system
+from sbopt.tolerances import DEFAULT as TOLERANCES
 
-__all__ = ["Mechanism", "FamilyNLP", "IPOPT_OPTIONS", "LBFGS", "scene_parameters", "independent_rows",
+__all__ = ["Mechanism", "FamilyNLP", "IPOPT_OPTIONS", "LBFGS", "scene_parameters", "independent_rows", "add_topology",
            "reduced_parameters", "reduced_bounds"]
 
 @dataclass(frozen=True)
@@ -99,6 +103,14 @@ def reduced_bounds(family: Family, reduction: Reduction | None) -> tuple[np.ndar
     return lower[free], upper[free], [(i, lower[i], upper[i]) for i in reduction.dependent]
 
 
+def add_topology(add, reference: Configuration, nodes, Lx, Ly) -> None:
+    """Keep the reference topology: every band segment and wall contact edge advances along its
+    reference direction by at least ``min_length`` of the box diagonal (:func:`sbopt.geometry.edge_advances`)."""
+    min_length = TOLERANCES.min_length * ca.sqrt(Lx * Lx + Ly * Ly)
+    for a in edge_advances(reference, nodes):
+        add(a - min_length, 0.0, ca.inf)
+
+
 def scene_parameters(scene: Scene) -> np.ndarray:
     return np.array([scene.mu, scene.wall_friction, scene.sigma_xx, scene.box.width, scene.box.height])
 
@@ -114,7 +126,7 @@ def _cache_key(family, reference, mechanism, reduction, angle_margin, options, o
         return None
     point = tuple(float(f"{v:.12g}") for v in np.concatenate([np.ravel(x_ref), np.ravel(p_ref)]))
     red = None if reduction is None else (reduction.transforms, reduction.free, reduction.matrix, reduction.offset)
-    return cache.key_of("FamilyNLP/1", family.name, family.param_names, family.lower, family.upper,
+    return cache.key_of("FamilyNLP/2", family.name, family.keep_topology, family.param_names, family.lower, family.upper,
                         reference.canonical_key(symmetric=False), len(reference.segments), tuple(reference.topology.contacts),
                         tuple(reference.topology.segments), mechanism, red, angle_margin,
                         sorted((options or {}).items()), objective, point)
@@ -190,6 +202,8 @@ class FamilyNLP:
             add(-f[jt] - bound, -ca.inf, 0.0)
         for expr, lo, hi in family.constraints(theta):
             add(expr, lo, hi)
+        if family.keep_topology:
+            add_topology(add, reference, geo.nodes, Lx, Ly)
         th_lower, th_upper, dependent = reduced_bounds(family, reduction)
         for i, lo, hi in dependent:
             add(theta[i], lo, hi)

@@ -13,8 +13,8 @@ from sbopt.families.symmetry import Reduction
 from sbopt.geometry import geometry
 from sbopt.kinematics import kinematic_system
 from sbopt.nlp import cache
-from sbopt.nlp.problem import (_CACHEABLE, IPOPT_OPTIONS, LBFGS, independent_rows, reduced_bounds, reduced_parameters,
-                               scene_parameters)
+from sbopt.nlp.problem import (_CACHEABLE, IPOPT_OPTIONS, LBFGS, add_topology, independent_rows, reduced_bounds,
+                               reduced_parameters, scene_parameters)
 from sbopt.scene import Scene
 
 __all__ = ["Projection", "PROJECTION_OPTIONS"]
@@ -30,7 +30,7 @@ def _cache_key(family, reference, reduction, scene):
     if family.kind not in _CACHEABLE:
         return None
     red = None if reduction is None else (reduction.transforms, reduction.free, reduction.matrix, reduction.offset)
-    return cache.key_of("Projection/1", family.name, family.param_names, family.lower, family.upper, family.theta0,
+    return cache.key_of("Projection/2", family.name, family.keep_topology, family.param_names, family.lower, family.upper, family.theta0,
                         reference.canonical_key(symmetric=False), tuple(reference.topology.contacts),
                         tuple(reference.topology.segments), red, sorted(PROJECTION_OPTIONS.items()),
                         tuple(float(f"{v:.12g}") for v in scene_parameters(scene)))
@@ -86,15 +86,20 @@ class Projection:
         g = [kinematic_system(topo, geo.normals, Lx / 2, Ly / 2).residual(v)]
         lbg = [0.0] * g[0].shape[0]
         ubg = list(lbg)
+
+        def add(expr, lo, hi):
+            expr = ca.vec(ca.SX(expr))
+            g.append(expr)
+            lbg.extend([lo] * expr.shape[0])
+            ubg.extend([hi] * expr.shape[0])
+
         for expr, lo, hi in family.constraints(theta):
-            g.append(ca.vec(ca.SX(expr)))
-            lbg.append(lo)
-            ubg.append(hi)
+            add(expr, lo, hi)
+        if family.keep_topology:
+            add_topology(add, reference, geo.nodes, Lx, Ly)
         th_lower, th_upper, dependent = reduced_bounds(family, reduction)
         for i, lo, hi in dependent:
-            g.append(ca.vec(ca.SX(theta[i])))
-            lbg.append(lo)
-            ubg.append(hi)
+            add(theta[i], lo, hi)
         obj = ca.sumsqr(th - t0) + 1e-10 * ca.sumsqr(v)
         self.nv = 2 * topo.n_domains
         G = ca.vertcat(*g)
