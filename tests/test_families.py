@@ -80,7 +80,7 @@ def test_free_vertex_family_errors():
 
     with pytest.raises(ConfigurationError, match="'wall'"):
         free_vertex_family([[(0, 0), {"wall": "middle", "at": 0.3, "free": True}, (1, 0)]], Box(1, 1))
-    with pytest.raises(ConfigurationError, match="'at'"):
+    with pytest.raises(ConfigurationError, match=r"bands\[0\]\[1\]\.at"):
         free_vertex_family([[(0, 0), {"wall": "top", "at": 3.0, "free": True}, (1, 0)]], Box(1, 1))
 
 

@@ -11,14 +11,16 @@ __all__ = ["add_parser", "run", "load_layout", "guard_layout", "guard_configurat
 
 def add_parser(sub):
     e = sub.add_parser("evaluate", help="evaluate a band layout (JSON file with 'scene' and 'bands')")
-    e.add_argument("file", help="JSON {\"scene\": {...}, \"bands\": [[[x, y], ...], ...]}")
+    e.add_argument("file", help="JSON {\"scene\": {...}, \"bands\": [[[x, y], ...], ...]}; a vertex may also be "
+                               "{\"wall\": W, \"at\": c}, {\"at\": [x, y]} or {\"on\": [band, segment], \"at\": t}")
     add_figure_args(e, "the layout's figure (configuration.FORMAT)")
     e.set_defaults(func=run)
     return e
 
 
-def load_layout(path: str, wall_vertices: bool = False):
-    """Read ``{"scene": {...}, "bands": [...]}`` into ``(Scene, bands)``, every field validated."""
+def load_layout(path: str):
+    """Read ``{"scene": {...}, "bands": [...]}`` into ``(Scene, bands)``, every field validated (the
+    vertex forms of :mod:`sbopt.families.custom` by their keys; their values when they are placed)."""
     from sbopt.scene import Scene
 
     data = read_json(path)
@@ -34,7 +36,7 @@ def load_layout(path: str, wall_vertices: bool = False):
     if not isinstance(data["scene"], dict):
         raise InputError(f"FILE {path}: 'scene' must be an object")
     scene = Scene.from_dict(data["scene"])
-    return scene, check_bands(data["bands"], "bands", wall_vertices=wall_vertices)
+    return scene, check_bands(data["bands"], "bands")
 
 
 def kinematics_memory(rows: int, cols: int) -> float:
@@ -64,11 +66,13 @@ def guard_configuration(config, what: str) -> None:
 def run(args) -> dict:
     from sbopt.configuration import Configuration
     from sbopt.evaluate import evaluate
+    from sbopt.families.custom import place_vertices
 
-    scene, bands = load_layout(args.file)
+    scene, layout = load_layout(args.file)
     if args.out:
         output_dir(args.out)
-    guard_layout(bands, "evaluate")
+    guard_layout(layout, "evaluate")
+    bands = place_vertices(layout, scene.box)  # wall, interior and junction vertices at their places
     config = Configuration.from_bands(scene.box, bands)
     guard_configuration(config, "evaluate")
     ev = evaluate(scene, config)

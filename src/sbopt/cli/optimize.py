@@ -1,9 +1,12 @@
 """``sbopt optimize FILE.json``: CasADi/IPOPT over the free vertices of a layout.
 
-A vertex is ``[x, y]`` or ``{"wall": W, "at": c, "free": true|false}``, with ``c`` the
+A vertex is ``[x, y]``, ``{"wall": W, "at": c, "free": true|false}`` with ``c`` the
 coordinate along the wall in the units of the box (x on bottom and top, y on left and
-right). The output uses the same meaning: ``free_vertices[].at`` is that coordinate;
-``solver.params`` are the NLP's parameters, the fractions ``c / L`` of the walls.
+right), ``{"at": [x, y], "free": ...}`` (interior) or ``{"on": [band, segment], "at": t,
+"free": ...}`` (a junction at ``p + t (q - p)`` of that segment), see
+:mod:`sbopt.families.custom`. The output uses the same meaning: ``free_vertices[].at`` is the
+coordinate, the point or ``t``; ``solver.params`` are the NLP's parameters (fractions of the
+walls, of the box, of the segments).
 
 The start layout (free vertices where given) is checked like ``evaluate`` checks a
 layout, so an invalid layout exits 2 before any solve. After the solve:
@@ -11,7 +14,9 @@ layout, so an invalid layout exits 2 before any solve. After the solve:
 * IPOPT converged and the evaluator agrees at the optimum: ``outcome: "ok"``;
 * the layout is not realizable (e.g. bands flatter than phi): ``outcome: "not realizable"``,
   with the solver's numbers withheld (``null``), exit 0;
-* IPOPT failed, or its numbers contradict the evaluator's at the same vertices: exit 1.
+* IPOPT failed, or its numbers contradict the evaluator's at the same vertices, or (a layout
+  with interior vertices or junctions, whose NLP keeps the topology) the optimum's layout is
+  not the start's: exit 1.
 """
 
 from __future__ import annotations
@@ -31,8 +36,10 @@ log = logging.getLogger("sbopt")
 
 def add_parser(sub):
     o = sub.add_parser("optimize", help="minimise the dissipation over the free vertices of a layout (CasADi/IPOPT)")
-    o.add_argument("file", help="like 'evaluate'; a vertex may be {\"wall\": W, \"at\": c, \"free\": true}, "
-                               "c the coordinate along the wall in the units of the box")
+    o.add_argument("file", help="like 'evaluate'; a vertex may be {\"wall\": W, \"at\": c, \"free\": true} "
+                               "(c the coordinate along the wall in the units of the box), {\"at\": [x, y], "
+                               "\"free\": true} (interior) or {\"on\": [band, segment], \"at\": t, \"free\": true} "
+                               "(a junction at fraction t of another band's segment)")
     o.add_argument("--multistart", type=integer("--multistart", low=0, high=1000), default=0,
                    help="extra random starts, 0..1000 (default 0)")
     o.add_argument("--seed", type=integer("--seed", low=0), default=0,
@@ -46,32 +53,31 @@ def add_parser(sub):
 
 
 def start_bands(bands, box, margin: float):
-    """The start layout as points, and ``[(band, vertex, wall)]`` of the free vertices.
+    """The layout's family (:func:`sbopt.families.custom.free_vertex_family`), its start as points,
+    and ``[(band, index, Vertex)]`` of the free vertices.
 
-    A free vertex must keep ``margin`` of its wall from the corners (the NLP's bounds):
-    it is refused, not moved, when it does not.
+    A free vertex must keep ``margin`` from the ends of its range (the NLP's bounds: corners,
+    walls, the ends of a junction's segment): it is refused, not moved, when it does not.
     """
-    pts, free = [], []
-    for b, band in enumerate(bands):
-        row = []
-        for i, v in enumerate(band):
-            if not isinstance(v, dict):
-                row.append(v)
-                continue
-            wall, at = v["wall"], v["at"]
-            L = box.width if wall in ("bottom", "top") else box.height
-            where = f"bands[{b}][{i}].at"
-            if not 0.0 <= at <= L:
-                raise InputError(f"{where} must lie on the {wall} wall, in [0, {L:g}], got {at!r}")
-            if v.get("free", False):
-                lo, hi = margin * L, (1.0 - margin) * L
-                if not lo <= at <= hi:
-                    raise InputError(f"{where}: a free vertex must keep {margin:g} of the wall from the corners, "
-                                     f"'at' in [{lo:g}, {hi:g}], got {at!r}; fix a vertex at a corner as [x, y]")
-                free.append((b, i, wall))
-            row.append({"bottom": (at, 0.0), "top": (at, box.height), "left": (0.0, at), "right": (box.width, at)}[wall])
-        pts.append(row)
-    return pts, free
+    from sbopt.families.custom import free_vertex_family, free_vertices, parse_vertices
+
+    fam = free_vertex_family(bands, box, margin, strict=True)
+    spec, _ = parse_vertices(bands, box)
+    return fam, fam.bands(fam.theta0, box), free_vertices(spec, bands)
+
+
+def _free_vertex(b: int, i: int, v, final) -> dict:
+    """Where a free vertex ended: ``at`` in the units of its input form (a coordinate along the wall,
+    a point, a fraction of the junction's segment, measured on the final points)."""
+    x, y = final[b][i]
+    if v.kind == "wall":
+        return {"band": b, "vertex": i, "wall": v.wall, "at": float(x if v.wall in ("bottom", "top") else y)}
+    if v.kind == "interior":
+        return {"band": b, "vertex": i, "at": [float(x), float(y)]}
+    (p, q) = final[v.on[0]][v.on[1]], final[v.on[0]][v.on[1] + 1]
+    d = (q[0] - p[0], q[1] - p[1])
+    t = ((x - p[0]) * d[0] + (y - p[1]) * d[1]) / (d[0] ** 2 + d[1] ** 2)
+    return {"band": b, "vertex": i, "on": list(v.on), "at": float(t)}
 
 
 def _consistent(res, scene) -> str | None:
@@ -90,17 +96,19 @@ def _consistent(res, scene) -> str | None:
 def run(args) -> dict:
     from sbopt.configuration import Configuration
     from sbopt.families.base import CORNER_MARGIN
-    from sbopt.families.custom import free_vertex_family
     from sbopt.nlp import FamilySolver
 
-    scene, bands = load_layout(args.file, wall_vertices=True)
+    scene, bands = load_layout(args.file)
     if args.out:
         output_dir(args.out)
-    pts, free = start_bands(bands, scene.box, CORNER_MARGIN)
+    fam, pts, free = start_bands(bands, scene.box, CORNER_MARGIN)
     guard_layout(pts, "optimize")
     guard_configuration(Configuration.from_bands(scene.box, pts), "optimize")  # invalid start layout: exit 2
-    fam = free_vertex_family(bands, scene.box)
     res = FamilySolver(fam, symmetry=args.symmetry).solve(scene, multistart=args.multistart, seed=args.seed)
+    if fam.keep_topology and res.success and not res.topology_preserved:
+        raise NumericalError("optimize: the optimum's layout is not the start's topology (domains by the walls they "
+                             "touch, segments by the sign of their slope); a segment may have turned through the "
+                             "vertical or horizontal: start from another layout")
     out = {"scene": scene.to_dict()}
     final = fam.bands(res.theta, scene.box)
     solver = res.to_dict()
@@ -126,9 +134,7 @@ def run(args) -> dict:
     if res.check is not None and res.configuration is not None:
         out.update(res.check.to_dict(res.configuration))
     out["bands"] = [[[float(c) for c in p] for p in band] for band in final]
-    out["free_vertices"] = [{"band": b, "vertex": i, "wall": w,
-                             "at": float(final[b][i][0] if w in ("bottom", "top") else final[b][i][1])}
-                            for b, i, w in free]
+    out["free_vertices"] = [_free_vertex(b, i, v, final) for b, i, v in free]
     out["solver"] = solver
     if args.out and res.configuration is not None:
         from sbopt.plot import plot_configuration

@@ -201,33 +201,24 @@ def output_dir(path: str, what: str = "--out") -> Path:
     return p
 
 
-_VERTEX_KEYS = {"wall", "at", "free"}
-
-
 def _vertex(v: Any, where: str):
     if isinstance(v, dict):
-        extra = sorted(set(v) - _VERTEX_KEYS)
-        if extra:
-            raise InputError(f"{where}: unknown key(s) {extra}; a wall vertex has 'wall', 'at' and optionally 'free'")
-        if v.get("wall") not in WALLS:
-            raise InputError(f"{where}: 'wall' must be one of {list(WALLS)}, got {_show(v.get('wall'))}")
-        if "at" not in v:
-            raise InputError(f"{where}: missing 'at' (the coordinate along the wall, in the units of the box)")
-        out = {"wall": v["wall"], "at": finite_value(f"{where}.at", v["at"])}
-        if "free" in v:
-            if not isinstance(v["free"], bool):
-                raise InputError(f"{where}.free must be true or false, got {_show(v['free'])}")
-            out["free"] = v["free"]
-        return out
+        from sbopt.families.custom import vertex_form
+
+        vertex_form(v, where)  # the keys; the values are checked where the layout is placed
+        return dict(v)
     if isinstance(v, (list, tuple)) and len(v) == 2:
         return (finite_value(f"{where}[0] (x)", v[0]), finite_value(f"{where}[1] (y)", v[1]))
-    raise InputError(f"{where}: a vertex must be [x, y] (two numbers) or {{\"wall\": ..., \"at\": ...}}, got {_show(v)}")
+    raise InputError(f"{where}: a vertex must be [x, y] (two numbers), {{\"wall\": W, \"at\": c}}, "
+                     f"{{\"at\": [x, y]}} or {{\"on\": [band, segment], \"at\": t}}, got {_show(v)}")
 
 
-def check_bands(bands: Any, what: str = "bands", wall_vertices: bool = False) -> list:
-    """Band polylines: a list of bands, each a list of >= 2 vertices ``[x, y]`` (finite numbers).
+def check_bands(bands: Any, what: str = "bands") -> list:
+    """Band polylines: a list of bands, each a list of >= 2 vertices.
 
-    With ``wall_vertices`` a vertex may also be ``{"wall": W, "at": c, "free": bool}`` (optimize).
+    A vertex is ``[x, y]`` (finite numbers) or one of the forms of :mod:`sbopt.families.custom`
+    (a wall vertex, an interior vertex, a junction), kept as a dict whose keys are checked here
+    and whose values are checked by :func:`sbopt.families.custom.place_vertices`.
     """
     if not isinstance(bands, list) or not bands:
         raise InputError(f"{what} must be a non-empty list of bands (each a list of vertices), got {_show(bands)}")
@@ -236,13 +227,7 @@ def check_bands(bands: Any, what: str = "bands", wall_vertices: bool = False) ->
         where = f"{what}[{b}]"
         if not isinstance(band, list) or len(band) < 2:
             raise InputError(f"{where}: a band must be a list of at least 2 vertices, got {_show(band)}")
-        verts = [_vertex(v, f"{where}[{i}]") for i, v in enumerate(band)]
-        if not wall_vertices:
-            for i, v in enumerate(verts):
-                if isinstance(v, dict):
-                    raise InputError(f"{where}[{i}]: wall vertices ({{\"wall\", \"at\"}}) are for 'sbopt optimize'; "
-                                     "'evaluate' takes [x, y]")
-        out.append(verts)
+        out.append([_vertex(v, f"{where}[{i}]") for i, v in enumerate(band)])
     return out
 
 
