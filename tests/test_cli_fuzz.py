@@ -91,6 +91,10 @@ VERTEX = st.one_of(
     st.tuples(COORD, COORD).map(list),
     st.fixed_dictionaries({"wall": st.sampled_from(["bottom", "top", "left", "right", "north", 3]),
                            "at": COORD}, optional={"free": st.one_of(st.booleans(), st.just("no")), "x": JSON_LEAF}),
+    st.fixed_dictionaries({"at": st.one_of(st.tuples(COORD, COORD).map(list), COORD)},
+                          optional={"free": st.one_of(st.booleans(), st.just("no")), "on": JSON_LEAF}),
+    st.fixed_dictionaries({"on": st.one_of(st.tuples(st.integers(-1, 3), st.integers(-1, 3)).map(list), JSON_LEAF),
+                           "at": COORD}, optional={"free": st.booleans()}),
     JSON_LEAF,
 )
 BANDS = st.one_of(st.lists(st.lists(VERTEX, min_size=0, max_size=4), min_size=0, max_size=3), JSON_ANY,
