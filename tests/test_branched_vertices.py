@@ -189,3 +189,45 @@ def test_optimum_of_another_topology_is_exit_1(tmp_path, capsys):
               {"on": [0, 0], "at": 0.7, "free": True}]]
     code, out, err = cli_run(capsys, "optimize", _layout_file(tmp_path, scene, bands))
     assert code == 1 and out == "" and len(err.strip().splitlines()) == 1 and "topology" in err, err
+
+
+def test_layout_vertices_frees_every_vertex_once():
+    # by construction: band 0 a Lambda with its apex inside the box, band 1 ending on band 0's first
+    # segment at its midpoint (a T-junction), band 2 starting at the apex (a point band 0 owns)
+    from sbopt.layout.polish import layout_vertices
+    from sbopt.scene import Box
+
+    box = Box(1.0, 1.0)
+    lay = layout_vertices([[(0, 0), (0.5, 0.5), (1, 0)], [(0.25, 0.25), (0, 0.6), (0, 1)],
+                           [(0.5, 0.5), (1.0, 0.8), (1, 1)]], box)
+    assert lay[0] == [[0.0, 0.0], {"at": [0.5, 0.5], "free": True}, [1.0, 0.0]]
+    assert lay[1][0] == {"on": [0, 0], "at": 0.5, "free": True}
+    assert lay[1][1] == {"wall": "left", "at": 0.6, "free": True}
+    assert lay[2][0] == {"on": [0, 1], "at": 0.0, "free": False}  # the start of band 0's segment 1: its apex
+    assert lay[2][1] == {"wall": "right", "at": 0.8, "free": True}
+    fam = free_vertex_family(lay, box)
+    assert fam.keep_topology and fam.n_params == 2 + 1 + 1 + 1
+    moved = fam.bands([0.4, 0.6, 0.5, 0.6, 0.8], box)
+    assert moved[2][0] == pytest.approx(moved[0][1])  # the shared point stays shared
+
+
+@pytest.mark.slow
+def test_lp_mechanism_with_interior_vertices_polished():
+    # the issue's measurement: at tan(beta) = 0.7 (mu = 0.226, mu_w = 0.12) a branched grid layout is
+    # realizable at s = 1.6956 (13 x 13 grid). The 9 x 9 LP mechanism has interior vertices and
+    # junctions; polished with all of them free it must be realizable for the evaluator, above
+    # s_min(mu), not above the LP layout's own s (the NLP starts there), within the issue's 1.6956,
+    # with the energy identity s_walls = 1 + e
+    from sbopt.layout.convert import layout_to_configuration
+    from sbopt.layout.polish import polish
+    from sbopt.layout.search import layout_search
+
+    scene = Scene.from_aspect(0.7, **FRICTIONAL)
+    r = layout_search(scene, nodes=(9, 9))
+    start = evaluate(scene, layout_to_configuration(r, scene.box))
+    p = polish(r, scene)
+    assert p.success and p.topology_preserved and p.check.realizable
+    assert p.check.dissipation == pytest.approx(p.dissipation, rel=1e-7)
+    assert float(theory.stress_ratio_min(FRICTIONAL["mu"])) - 1e-12 <= p.stress_ratio <= start.stress_ratio + 1e-9
+    assert p.stress_ratio <= 1.6956
+    assert p.stress_ratio_walls == pytest.approx(1.0 + p.dissipation, rel=1e-9)
