@@ -26,7 +26,7 @@ import math
 
 from sbopt.cli.evaluate import guard_configuration, guard_layout, load_layout
 from sbopt.cli.validate import add_figure_args, integer, output_dir, write_figure
-from sbopt.errors import InputError, NumericalError
+from sbopt.errors import NumericalError
 from sbopt.tolerances import DEFAULT as TOLERANCES
 
 __all__ = ["add_parser", "run", "start_bands"]

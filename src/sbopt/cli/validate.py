@@ -27,7 +27,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from sbopt.box import WALLS
 from sbopt.errors import InputError
 
 __all__ = ["number", "integer", "positive_number", "finite_value", "read_json", "input_file", "output_dir",
