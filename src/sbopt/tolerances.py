@@ -78,6 +78,11 @@ class Tolerances:
         (the ranking's mechanism skeleton; the NLP's slips are accurate to about 1e-8 of the
         largest, and the idle lenses of a branched layout that collapsed onto the X slip 1e-10 to
         4e-9 of it).
+    min_length : in an NLP that keeps its topology (:attr:`sbopt.families.base.Family.keep_topology`),
+        every band segment and wall contact edge ``u -> v`` of the reference layout keeps
+        ``(P[v] - P[u]) . t_ref >= min_length * diagonal``: no segment shrinks to zero or flips,
+        so crossings stay inside the segments they lie on and the vertices on a wall keep their
+        order. Small against any segment of a useful layout, large against the NLP's accuracy.
     """
 
     geometry: float = 1e-9
@@ -103,6 +108,7 @@ class Tolerances:
     density: float = 1e-9
     uniform_grid: float = 1e-6
     sliding: float = 1e-6
+    min_length: float = 1e-4
 
     def length(self, box) -> float:
         """The geometric tolerance as a length in ``box`` (anything with a ``size``, the diagonal)."""

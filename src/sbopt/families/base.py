@@ -54,6 +54,11 @@ class Family:
     retry_scale : how far the search's further starts (:meth:`retry_theta`) may move from ``theta0``
         (max norm, in fractions); None: anywhere in the bounds. Families whose topology holds only
         near their start (branched templates) set it.
+    keep_topology : the NLP keeps the reference layout's topology explicitly: every band segment
+        and wall contact edge keeps its direction and a minimum length
+        (:attr:`sbopt.tolerances.Tolerances.min_length`). Families with interior vertices or
+        junctions need it (their segments can shrink to nothing or flip, and crossings leave the
+        segments they lie on); families whose vertices are on the walls keep it by construction.
     """
 
     name: str
@@ -67,6 +72,7 @@ class Family:
     meta: tuple = ()
     symmetries: tuple = field(default=(), compare=False, repr=False)
     retry_scale: float | None = field(default=None, compare=False, repr=False)
+    keep_topology: bool = False
 
     @property
     def n_params(self) -> int:

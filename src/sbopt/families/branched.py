@@ -33,7 +33,7 @@ Examples
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -233,9 +233,7 @@ def template_family(template: Template, margin: float = CORNER_MARGIN) -> Family
     assert all(a in index and b in index for a, b in edges), "an edge names a missing node"
     fam = Family(f"branched {template.name}", "branched", tuple(names), (margin,) * k, (1.0 - margin,) * k,
                  tuple(theta0), build, meta=(("template", template.name),),
-                 symmetries=template_symmetries(template), retry_scale=RETRY_SCALE)
-    if "keep_topology" in Family.__dataclass_fields__:
-        fam = replace(fam, keep_topology=True)
+                 symmetries=template_symmetries(template), retry_scale=RETRY_SCALE, keep_topology=True)
     return fam
 
 
