@@ -117,7 +117,7 @@ def main():
         f"| detected (C_I peak, kernel {a.kernel:g} d, l = {a.segment:g} d; quality: {main_res.quality}) | "
         f"{det:.1f} | +- {err:.1f} (bootstrap over frames and tiles, with the 0.3 deg floor); "
         f"{min(angles):.1f} to {max(angles):.1f} over kernel 1-2 d, l = 8-12 d |",
-        f"| paper (contact dynamics, 10000 discs) | predicted 51, detected 51.5 | +- 1 |",
+        "| paper (contact dynamics, 10000 discs) | predicted 51, detected 51.5 | +- 1 |",
         "",
         f"Difference detected - predicted: {det - a_mc:+.1f} deg; combined statistical uncertainty "
         f"about {math.hypot(err, (a_se[1] - a_se[0]) / 2):.1f} deg; the method's dependence on the "

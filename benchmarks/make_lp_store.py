@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 
-from sbopt import evaluate as evaluate_module
 from sbopt import lp as lp_module
 from sbopt.evaluate import evaluate
 from sbopt.families import lattice, path_family, x_pattern

@@ -217,7 +217,7 @@ def layout_rows(grids, full_max, runs):
                 ang = float(max(abs(x - a) for x in angs)) if angs and aspect != 1.0 else float("nan")
                 rows.append(_row(section="layout LP", case=f"{n}x{n} grid, {label}",
                                  method="layout LP, " + ("full set" if full else "member adding"),
-                                 setting=f"HiGHS IPM, tol 1e-6", n_vars=1 + 2 * r.candidates + 2 * (4 * n - 4),
+                                 setting="HiGHS IPM, tol 1e-6", n_vars=1 + 2 * r.candidates + 2 * (4 * n - 4),
                                  n_cons=1 + 2 * n * n, runs=reps, median_s=med, min_s=mn, angle_err=ang,
                                  e_err=abs(r.dissipation - (smin - 1)), s_err=abs(r.stress_ratio - smin),
                                  iterations=len(r.rounds), success=True,
@@ -401,7 +401,7 @@ def write(rows, meta, profile, targets, out: Path):
                                          fmt(r["iterations"]), fmt(r["success"]), r["note"]]) + " |")
         md.append("")
     if profile:
-        md += [f"## Where the time of `sbopt rank` goes", "",
+        md += ["## Where the time of `sbopt rank` goes", "",
                f"cProfile of one `rank` (lattices <= {profile['limits'][0]}x{profile['limits'][0]}, paths <= "
                f"{profile['limits'][1]} reflections, same scene, fresh solver cache, in this process): "
                f"{profile['total_s']:.1f} s in total (with the profiler's overhead). Cumulative times; "

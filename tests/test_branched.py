@@ -8,7 +8,6 @@ the paper's closed forms (s_min(mu), the X curve); box symmetries (invariance).
 from __future__ import annotations
 
 import json
-import math
 
 import numpy as np
 import pytest

@@ -6,6 +6,7 @@ All of the rank command lives here (its flags and its run), so that it can grow 
 from __future__ import annotations
 
 from sbopt.cli.validate import family_limits, integer, number, progress_enabled
+from sbopt.errors import InputError
 
 __all__ = ["add_parser", "run", "scene_from_args"]
 
