@@ -9,6 +9,8 @@ parameter vector ``p``, as cvxpy's ``Parameter`` does).
 
 from __future__ import annotations
 
+import re
+
 import time
 
 import casadi as ca
@@ -61,7 +63,7 @@ class CompiledSolvers:
             if max_iter is not None:
                 opts["ipopt.max_iter"] = int(max_iter)
             tag = f"{'exact' if exact else 'lbfgs'}{'_warm' if warm else ''}{'' if max_iter is None else max_iter}"
-            self._solvers[key] = ca.nlpsol(f"sbopt_{self.name}_{tag}", "ipopt", self.problem, opts)
+            self._solvers[key] = ca.nlpsol("sbopt_" + re.sub(r"[^A-Za-z0-9]+", "_", f"{self.name}_{tag}"), "ipopt", self.problem, opts)
         return self._solvers[key]
 
     def solve(self, x0, p, lbx, ubx, lbg, ubg, rounds: int = 3, polish: bool = True,

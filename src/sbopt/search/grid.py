@@ -95,9 +95,16 @@ def grid_outcome(scene: Scene, nodes: int):
     info = f"lp={lp.stress_ratio:.12g}; grid={ev.stress_ratio:.12g}"
     best = _evaluated(fam, fam.theta0, cfg, ev, t0, f"the LP's mechanism on the {nodes} x {nodes} grid, unpolished")
     try:
-        res = FamilySolver(fam, options=SEARCH_OPTIONS, check_failed=False, rounds=SEARCH_ROUNDS).solve(scene)
-        if res.success and res.check is not None and res.check.realizable and res.dissipation < best.dissipation:
-            best = replace(res, notes=res.notes + (f"the LP's mechanism on the {nodes} x {nodes} grid, polished",))
+        res = FamilySolver(fam, options=SEARCH_OPTIONS, rounds=SEARCH_ROUNDS).solve(scene)
+        chk = res.check
+        if (chk is not None and chk.realizable and res.topology_preserved and res.configuration is not None
+                and chk.dissipation < best.dissipation):
+            # the evaluator's numbers at the polished vertices: verified whether or not IPOPT met its own
+            # tolerance (it often ends at an acceptable level on these many-vertex layouts)
+            best = _evaluated(fam, res.theta, res.configuration, chk, t0,
+                              f"the LP's mechanism on the {nodes} x {nodes} grid, polished by the NLP "
+                              f"(IPOPT: {res.status}); the evaluator's values at the polished vertices")
+            best = replace(best, status="polished grid layout", iterations=res.iterations)
         else:
             log.info("%s: the polish did not improve the grid layout (%s)", name, res.status)
     except (RuntimeError, ConfigurationError) as exc:
@@ -117,7 +124,7 @@ def global_check(outcome: Outcome, best_stress_ratio: float | None, rtol: float,
     parts = dict(p.split("=") for p in outcome.reason.split("; "))
     out["lp_stress_ratio"], out["grid_stress_ratio"] = float(parts["lp"]), float(parts["grid"])
     s = float(outcome.result.stress_ratio)
-    out["polished_stress_ratio"] = s if outcome.result.status != "evaluated grid layout" else None
+    out["polished_stress_ratio"] = s if outcome.result.status == "polished grid layout" else None
     if best_stress_ratio is None:
         out["below_best"] = True
     else:
