@@ -203,3 +203,24 @@ def test_rank_space_and_grid_flags_refuse_bad_values(capsys, argv, needle):
     code, out, err = cli_run(capsys, "rank", "--aspect", "0.7", "--mu", "0.226", *argv)
     assert code == 2 and out == ""
     assert len(err.strip().splitlines()) == 1 and needle in err
+
+
+def test_a_ranking_won_by_the_grid_layout_is_drawn_from_its_bands(tmp_path, capsys):
+    """A layout-lp entry has no family to rebuild from its spec: `sbopt plot` draws it from its bands,
+    and the drawn layout is the one ranked (the EVALUATOR at the bands gives the ranked s)."""
+    from sbopt.catalogue import rebuild
+    from sbopt.families import x_pattern
+
+    sc = frictional(0.7)
+    r = rank(sc, families=[x_pattern()], progress=False, space="branched", grid=9)
+    best = r.configurations[0]
+    assert best.family == "layout-lp 9x9"   # the grid layout beats the X at 0.7 (closed form 1.7104)
+    assert best.stress_ratio < float(theory.x_stress_ratio(0.7, MU))
+    # to 1e-7: the bands are the arrangement's snapped vertices (within 1e-9 of the box), and s moves
+    # by a few times that
+    assert evaluate(sc, rebuild(best, sc)).stress_ratio == pytest.approx(best.stress_ratio, rel=1e-7)
+    path = tmp_path / "rank.json"
+    path.write_text(json.dumps(r.to_dict()))
+    code, out, err = cli_run(capsys, "plot", str(path), "--out", str(tmp_path))
+    assert code == 0, err
+    assert json.loads(out)["figures"]

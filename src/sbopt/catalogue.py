@@ -193,7 +193,10 @@ def sweep(base: Scene, aspects: Sequence[float], mus: Sequence[float] | None = N
 
 
 def rebuild(conf: RankedConfiguration, scene: Scene) -> Configuration:
-    """The layout of a catalogue entry, from its family spec and parameters."""
+    """The layout of a catalogue entry: its bands, or (entries written before they carried bands) its
+    family spec and parameters."""
+    if conf.bands:
+        return Configuration.from_bands(scene.box, [list(b) for b in conf.bands])
     return family_from_spec(conf.spec).configuration(conf.params, scene.box)
 
 

@@ -17,8 +17,8 @@ def _predicted_bands(best, box):
 
     x0, x1, y0, y1 = box
     lx, ly = x1 - x0, y1 - y0
-    fam = family_from_spec(best.spec)
-    bands = fam.bands(best.params, Box(1.0, ly / lx))
+    # the ranking's own bands (its scene has unit width), or its family rebuilt
+    bands = best.bands or family_from_spec(best.spec).bands(best.params, Box(1.0, ly / lx))
     return [np.array([[x0 + p[0] * lx, y0 + p[1] * lx] for p in band]) for band in bands]
 
 
