@@ -35,6 +35,28 @@ def wall_slip(scene: Scene, bands) -> float:
     return float(np.max(slips)) if len(slips) else 0.0
 
 
+def figure(rows, curves):
+    """Left: the best s of each space on the X and incomplete-X curves; right: the branched space's gain."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(11.5, 4.4))
+    left, right = fig.subplots(1, 2)
+    best = [(r["aspect"], r["paper_s"], "paper space") for r in rows]
+    best += [(r["aspect"], r["branched_s"], "branched space") for r in rows]
+    plot_frictional_curve(MU, MU_W, best=best, curves=curves, ax=left)
+    left.set_title("best s in each space, the X and the incomplete X", fontsize=10)
+    beta = [r["beta_deg"] for r in rows]
+    right.plot(beta, [r["branched_s"] - r["paper_s"] for r in rows], "o-", color="C4", ms=4,
+               label="branched best - paper best")
+    right.axhline(0.0, color="0.5", lw=0.8)
+    right.set_xlabel("angle of the diagonal beta (degrees)")
+    right.set_ylabel("difference of the best s")
+    right.set_title("what the branched space gains", fontsize=10)
+    right.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
 def main(n: int = 16) -> None:
     rows = []
     for t in np.linspace(0.3, 3.0, n):
@@ -64,11 +86,7 @@ def main(n: int = 16) -> None:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    best = [(r["aspect"], r["paper_s"], "paper space") for r in rows]
-    best += [(r["aspect"], r["branched_s"], "branched space") for r in rows]
-    fig = plot_frictional_curve(MU, MU_W, best=best, curves=curves)
-    fig.axes[0].set_title("Frictional walls: the best s in each space, the X and the incomplete X", fontsize=10)
-    fig.savefig(out / "frictional-optimum.png", dpi=120)
+    figure(rows, curves).savefig(out / "frictional-optimum.png", dpi=120)
     print("| tan(beta) | paper: best | s | unique | wall slip | branched: best | s | unique | wall slip | 11x11 grid s |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
@@ -81,4 +99,49 @@ def main(n: int = 16) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    if "--figure-only" in sys.argv:  # redraw from the CSV of the last run
+        with open(ROOT / "docs" / "figures" / "frictional-optimum.csv") as fh:
+            rows = [{k: (float(v) if v and (k.endswith("_s") or k in ("aspect", "beta_deg")) else v) for k, v in r.items()}
+                    for r in csv.DictReader(fh)]
+        figure(rows, frictional_curves(MU, MU_W, (0.3, 3.0), 60)).savefig(
+            ROOT / "docs" / "figures" / "frictional-optimum.png", dpi=120)
+    else:
+        main()
+
+
+def crossing(competitor, lo: float, hi: float, steps: int = 8) -> float:
+    """The aspect ratio in [lo, hi] where ``competitor(scene)`` (its best s) meets the X (closed form),
+    by bisection on the sign of s_competitor - s_X - 1e-7 (the X wins where it is positive)."""
+    from sbopt import theory
+
+    def gap(t):
+        return competitor(Scene.from_aspect(t, MU, wall_friction=MU_W)) - float(theory.x_stress_ratio(t, MU)) - 1e-7
+
+    g_lo = gap(lo)
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        if (gap(mid) > 0) == (g_lo > 0):
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def family_best(fam):
+    from sbopt.nlp import FamilySolver
+
+    solver = FamilySolver(fam)
+
+    def best(scene):
+        res = solver.solve(scene)
+        return res.check.stress_ratio if res.success and res.check is not None and res.check.realizable else np.inf
+    return best
+
+
+def grid_best(nodes: int = 11):
+    from sbopt.search.grid import grid_outcome
+
+    def best(scene):
+        oc, _ = grid_outcome(scene, nodes)
+        return oc.result.stress_ratio if oc.verdict == "solved" else np.inf
+    return best
