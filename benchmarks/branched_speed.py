@@ -56,16 +56,18 @@ def main() -> None:
         w = csv.DictWriter(fh, fieldnames=keys, extrasaction="ignore")
         w.writeheader()
         w.writerows(rows)
-    lines = ["| tan(beta) | kind | families | solved | median time (s) | max time (s) | max error abs(e_NLP - e_eval) |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| tan(beta) | kind | families | solved | median time (s) | median time of the solved (s) | max time (s) "
+             "| max error abs(e_NLP - e_eval) |",
+             "|---|---|---|---|---|---|---|---|"]
     for t in ASPECTS:
         for kind in ("branched", "path"):
             sel = [r for r in rows if r["aspect"] == t and r["kind"] == kind]
             ok = [r for r in sel if r["ok"]]
             errs = [r["error"] for r in ok if r["error"] is not None]
             lines.append(f"| {t:g} | {kind} | {len(sel)} | {len(ok)} | {statistics.median(r['time_s'] for r in sel):.2f} | "
+                         f"{statistics.median(r['time_s'] for r in ok):.2f} | "
                          f"{max(r['time_s'] for r in sel):.2f} | {max(errs):.1e} |" if errs else
-                         f"| {t:g} | {kind} | {len(sel)} | 0 | - | - | - |")
+                         f"| {t:g} | {kind} | {len(sel)} | 0 | - | - | - | - |")
     lines.append("")
     lines.append("| tan(beta) | template | parameters | time (s) | status | s | error |")
     lines.append("|---|---|---|---|---|---|---|")
@@ -75,10 +77,14 @@ def main() -> None:
             e = "-" if r.get("error") is None else f"{r['error']:.1e}"
             lines.append(f"| {r['aspect']:g} | {r['family']} | {r.get('n_params', '-')} | {r['time_s']:.2f} | "
                          f"{r['status']} | {s} | {e} |")
+    load = Path("/proc/loadavg").read_text().split()[0] if Path("/proc/loadavg").exists() else "?"
     (out / "branched_speed.md").write_text(
         "# Branched templates against reflecting paths: time per family and error\n\n"
         "Made by `benchmarks/branched_speed.py` (one FamilySolver per family, compile included, NLP cache off, "
-        "mu = 0.226, mu_w = 0.12; the 2-core machine, shared).\n\n" + "\n".join(lines) + "\n")
+        f"mu = 0.226, mu_w = 0.12; the 2-core machine, shared: load average {load} at the end). The error is "
+        "|e_NLP - e_evaluator| at the NLP's optimum. A failed path family (no admissible start, or not "
+        "realizable) usually ends fast, so the median over all families flatters the paths; the median over "
+        "the solved ones compares like with like.\n\n" + "\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
