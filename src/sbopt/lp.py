@@ -6,8 +6,9 @@ backend of ``backends`` that answers and checks the answer itself: a point the b
 optimal must satisfy the rows and bounds to ``feas_tol`` (relative to the data), else the next
 backend is asked. Backends declare what they can do (:data:`BACKENDS`), as linopy's do.
 
-* ``"highs"``: ``highspy.Highs`` (dual simplex, presolve on, no console output). Fast: tens of
-  microseconds per small LP, which is what the slip-sign enumeration and the statics need.
+* ``"highs"``: ``highspy.Highs`` (dual simplex, no console output; presolve only above
+  :data:`SMALL_LP` entries; one instance per process, its model cleared for each LP). Fast: a few
+  hundred microseconds per small LP, which is what the slip-sign enumeration and the statics need.
 * ``"clarabel"``: the same LP as a cvxpy problem solved by Clarabel (an interior-point method).
   cvxpy is imported only when this backend is used, so a ranking that never needs it does not
   pay for its import.
@@ -58,10 +59,14 @@ class LP:
         return int(len(self.row_lower)), int(len(self.c))
 
     def violation(self, x: np.ndarray) -> float:
-        """Largest violation of a row or a bound at ``x`` (0 when feasible)."""
+        """Largest violation of a row or a bound at ``x`` (0 when feasible; inf when ``x`` is not finite).
+        Infinite bounds give ``-inf`` terms, which never win the maximum."""
+        x = np.asarray(x, float)
+        if not np.all(np.isfinite(x)):
+            return float("inf")
         r = self.A @ x if self.A.size else np.zeros(0)
-        parts = [np.zeros(1), self.row_lower - r, r - self.row_upper, self.col_lower - x, x - self.col_upper]
-        return float(np.max(np.concatenate([np.nan_to_num(p, nan=0.0, neginf=0.0) for p in parts])))
+        return float(max(0.0, np.max(self.row_lower - r, initial=0.0), np.max(r - self.row_upper, initial=0.0),
+                         np.max(self.col_lower - x, initial=0.0), np.max(x - self.col_upper, initial=0.0)))
 
     def to_npz_dict(self) -> dict:
         """Plain arrays (to store reference LPs as data: ``np.savez(path, **lp.to_npz_dict())``)."""
@@ -101,6 +106,9 @@ BACKENDS = {
 DEFAULT_BACKENDS = ("highs", "clarabel")
 
 _HIGHS_READY = False
+_HIGHS_INSTANCE: tuple[int, object] | None = None  # (pid, Highs): one instance per process, reused
+#: LPs with at most this many matrix entries (rows x columns) are solved without presolve.
+SMALL_LP = 20000
 
 
 def _silence_banner() -> None:
@@ -124,6 +132,22 @@ def _silence_banner() -> None:
     _HIGHS_READY = True
 
 
+def _instance(hp):
+    """This process's HiGHS instance, its model cleared (made anew in a forked child: an instance is
+    not shared across processes). Reusing it saves the construction, a third of a small LP's time."""
+    global _HIGHS_INSTANCE
+    pid = os.getpid()
+    if _HIGHS_INSTANCE is None or _HIGHS_INSTANCE[0] != pid:
+        h = hp.Highs()
+        h.setOptionValue("output_flag", False)
+        h.setOptionValue("log_to_console", False)
+        _HIGHS_INSTANCE = (pid, h)
+    h = _HIGHS_INSTANCE[1]
+    h.clearModel()
+    h.clearSolver()
+    return h
+
+
 def _highs(lp: LP) -> LPResult:
     import highspy as hp
 
@@ -137,9 +161,10 @@ def _highs(lp: LP) -> LPResult:
         a[np.isneginf(a)] = -inf
         return a
 
-    h = hp.Highs()
-    h.setOptionValue("output_flag", False)
-    h.setOptionValue("log_to_console", False)
+    h = _instance(hp)
+    # presolve costs more than it saves on the small LPs of the slip-sign enumeration and the statics
+    # (measured: a 861-mechanism evaluation 6.5 s with it, 4.6 s without, the same e to 4e-16)
+    h.setOptionValue("presolve", "off" if m * n <= SMALL_LP else "choose")
     model = hp.HighsLp()
     model.num_col_, model.num_row_ = n, m
     model.col_cost_ = np.asarray(lp.c, float)
