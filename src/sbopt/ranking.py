@@ -221,44 +221,57 @@ def _skeleton(res: OptimizationResult) -> str | None:
     return cfg.canonical_key(sliding=slip > DEFAULT.sliding * max(float(slip.max(initial=0.0)), TINY))
 
 
+#: Which of two equal entries is shown: the family of the smaller space first (module docstring).
+_KIND_ORDER = {"diagonal": 0, "x": 0, "lattice": 0, "path": 0, "mirrored": 0, "branched": 1, "custom": 2,
+               "layout-lp": 3}
+
+
+def _simpler(a, b) -> bool:
+    """Is entry ``a`` (family, result) to be shown instead of ``b`` when both stand for one layout or
+    mechanism: fewer segments, then the family of the smaller space (the X before a grid layout that
+    reproduces it)."""
+    def rank_of(fr):
+        cfg = _layout_of(fr[1])[0]
+        return (len(cfg.segments) if cfg is not None else 0, _KIND_ORDER.get(fr[0].kind, 2))
+    return rank_of(a) < rank_of(b)
+
+
 def _dedupe(solved, rtol: float = RTOL, atol: float = ATOL):
     """One entry per layout, then one per mechanism.
 
     Layout: a degenerate boundary solution counts as the smaller layout it became (a 2x2 lattice
     whose offset ran to 0 is the X), and families that reach the same layout (the 1x1 lattice and the
-    closed path B-R-T-L) count once, the first (lowest e) being the entry and the others its aliases.
-    Mechanism: entries with the same skeleton (their non-sliding segments removed) and the same ``e``
-    within the class tolerance count once, the one with the fewest segments being the entry: a
-    branched layout whose lenses do not slide moves like the X, and is the X's alias."""
-    seen: dict[str, int] = {}
-    unique, aliases = [], []
-    for fam, res in solved:
-        cfg = _layout_of(res)[0]
-        key = cfg.canonical_key() if cfg is not None else fam.name
-        if key in seen:
-            aliases[seen[key]].append(fam.name)
-            continue
-        seen[key] = len(unique)
-        unique.append((fam, res))
-        aliases.append([])
-    n_seg = lambda fr: len(_layout_of(fr[1])[0].segments) if _layout_of(fr[1])[0] is not None else 0  # noqa: E731
-    groups: dict[str, int] = {}
-    out, out_aliases = [], []
-    for (fam, res), al in zip(unique, aliases):
-        k = _skeleton(res)
-        j = groups.get(k) if k is not None else None
-        if j is not None and abs(res.dissipation - out[j][1].dissipation) <= atol + rtol * abs(out[j][1].dissipation):
-            if n_seg((fam, res)) < n_seg(out[j]):
-                out_aliases[j] = [out[j][0].name] + out_aliases[j] + al
-                out[j] = (fam, res)
-            else:
-                out_aliases[j] += [fam.name] + al
-            continue
-        if k is not None:
-            groups[k] = len(out)
-        out.append((fam, res))
-        out_aliases.append(list(al))
-    return out, out_aliases
+    closed path B-R-T-L) count once, the others being aliases of the entry (the lowest e found for the
+    layout stands for it). Mechanism: entries with the same skeleton (their non-sliding segments
+    removed) and the same ``e`` within the class tolerance count once: a branched layout whose lenses
+    do not slide moves like the X, and is the X's alias. Among members with the same ``e`` the entry
+    shown is the simplest (:func:`_simpler`), so the X stands for the grid layout that reproduces it,
+    whichever of the two came out lower in the last digits."""
+    def same_e(a, b):
+        return abs(a[1].dissipation - b[1].dissipation) <= atol + rtol * abs(b[1].dissipation)
+
+    entries = [((fam, res), []) for fam, res in solved]
+    layout_key = lambda fr: (_layout_of(fr[1])[0].canonical_key()  # noqa: E731
+                             if _layout_of(fr[1])[0] is not None else fr[0].name)
+    # the same layout is one entry whatever its e (the lowest found stands for it); the same mechanism
+    # only with the same e
+    for key_of, need_e in ((layout_key, False), (lambda fr: _skeleton(fr[1]), True)):
+        groups: dict[str, int] = {}
+        merged: list = []
+        for fr, al in entries:
+            k = key_of(fr)
+            j = groups.get(k) if k is not None else None
+            if j is not None and (not need_e or same_e(fr, merged[j][0])):
+                if same_e(fr, merged[j][0]) and _simpler(fr, merged[j][0]):
+                    merged[j] = (fr, [merged[j][0][0].name] + merged[j][1] + al)
+                else:
+                    merged[j][1].extend([fr[0].name] + al)
+                continue
+            if k is not None and j is None:
+                groups[k] = len(merged)
+            merged.append((fr, list(al)))
+        entries = merged
+    return [fr for fr, _ in entries], [al for _, al in entries]
 
 
 def _nlp_summary(fam: Family, res: OptimizationResult, base_e: dict, rtol: float, atol: float) -> dict:
