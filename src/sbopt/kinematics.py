@@ -84,7 +84,7 @@ def solve_kinematics(system: LinearSystem, velocity_scale: float, tol: float = T
         return KinematicSolution(True, 0.0, n, np.zeros(n), np.eye(n))
     # the null space needs all of Vt, U only its first columns: the thin SVD when rows >= columns
     U, sv, Vt = np.linalg.svd(A, full_matrices=A.shape[0] < n)
-    cut = max(A.shape) * np.finfo(float).eps * (sv[0] if len(sv) else 1.0) * 1e3
+    cut = max(A.shape) * np.finfo(float).eps * (sv[0] if len(sv) else 1.0) * TOLERANCES.kinematic_rank
     rank = int(np.sum(sv > cut))
     v0 = Vt[:rank].T @ ((U[:, :rank].T @ b) / sv[:rank])
     res = float(np.max(np.abs(A @ v0 - b))) / velocity_scale if len(b) else 0.0

@@ -3,7 +3,8 @@
 An LP is plain data (:class:`LP`): ``min c x`` subject to ``row_lower <= A x <= row_upper`` and
 ``col_lower <= x <= col_upper`` (infinite bounds allowed). :func:`solve` hands it to the first
 backend of ``backends`` that answers and checks the answer itself: a point the backend calls
-optimal must satisfy the rows and bounds to ``feas_tol`` (relative to the data), else the next
+optimal must satisfy the rows and bounds to ``feas_tol`` (relative to the data; default
+:attr:`sbopt.tolerances.Tolerances.lp_feasibility`), else the next
 backend is asked. Backends declare what they can do (:data:`BACKENDS`), as linopy's do.
 
 * ``"highs"``: ``highspy.Highs`` (dual simplex, presolve on, no console output). Fast: tens of
@@ -36,6 +37,8 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from sbopt.tolerances import DEFAULT as TOLERANCES
 
 __all__ = ["LP", "LPResult", "Backend", "BACKENDS", "solve", "DEFAULT_BACKENDS"]
 
@@ -91,7 +94,7 @@ class Backend:
     method: str
     exact_vertices: bool  # returns a basic (vertex) solution
     detects_infeasibility: bool
-    feas_tol: float  # the accuracy its optimal points reach (relative)
+    feas_tol: float  # the accuracy its optimal points reach (relative): the solver's own, declared here
 
 
 BACKENDS = {
@@ -209,7 +212,7 @@ def _clarabel(lp: LP) -> LPResult:
 _SOLVE = {"highs": _highs, "clarabel": _clarabel}
 
 
-def solve(lp: LP, backends: tuple[str, ...] = DEFAULT_BACKENDS, feas_tol: float = 1e-9) -> LPResult:
+def solve(lp: LP, backends: tuple[str, ...] = DEFAULT_BACKENDS, feas_tol: float = TOLERANCES.lp_feasibility) -> LPResult:
     """Solve ``lp`` with the first backend that gives a usable answer (see the module docstring).
 
     An ``"optimal"`` answer is accepted only if its point satisfies the LP to ``feas_tol`` (or the

@@ -30,6 +30,7 @@ import math
 import numpy as np
 
 from sbopt.errors import InputError
+from sbopt.tolerances import DEFAULT as TOLERANCES
 
 __all__ = [
     "TheoryDomainError",
@@ -64,7 +65,7 @@ def _alpha(alpha, mu) -> tuple[np.ndarray, np.ndarray]:
     m = _mu(mu)
     a = np.asarray(alpha, dtype=float)
     p = np.arctan(m)
-    if not np.all(np.isfinite(a)) or np.any(a <= p) or np.any(a > math.pi / 2 + 1e-15):
+    if not np.all(np.isfinite(a)) or np.any(a <= p) or np.any(a > math.pi / 2 + TOLERANCES.float_rounding):
         lo = float(np.max(p)) if np.ndim(p) else float(p)
         raise TheoryDomainError(f"alpha must lie in (phi, pi/2] = ({lo}, {math.pi / 2}], got {alpha!r}")
     return a, m
@@ -98,7 +99,7 @@ def diagonal_dissipation(alpha, mu):
     """
     a, m = _alpha(alpha, mu)
     c = np.cos(a)
-    if np.any(c <= 1e-12):
+    if np.any(c <= TOLERANCES.roundoff):
         raise TheoryDomainError("alpha = pi/2 (a vertical band) has unbounded dissipation")
     return _out(m / (c * (np.sin(a) - m * c)))
 

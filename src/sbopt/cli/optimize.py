@@ -86,7 +86,7 @@ def _consistent(res, scene) -> str | None:
     if chk is None or not chk.realizable or chk.dissipation is None:
         return "the evaluator finds the optimised layout not realizable"
     e_s, e_c = res.dissipation, chk.dissipation
-    if e_s is None or not (math.isfinite(e_s) and abs(e_s - e_c) <= 1e-6 * (1.0 + abs(e_c))):
+    if e_s is None or not (math.isfinite(e_s) and abs(e_s - e_c) <= TOLERANCES.agreement * (1.0 + abs(e_c))):
         return f"solver e = {e_s!r}, evaluator e = {e_c:.10g} at the same vertices"
     if res.stress_ratio_walls is not None and res.stress_ratio_walls < 1.0 - TOLERANCES.strict:
         return f"the wall stress ratio {res.stress_ratio_walls:.6g} is below 1"

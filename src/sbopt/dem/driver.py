@@ -43,6 +43,7 @@ from sbopt.dem.params import SimParams
 from sbopt.dem.rundir import count_frames, write_json
 from sbopt.dem.series import HEADER
 from sbopt.errors import InputError
+from sbopt.tolerances import DEFAULT as TOLERANCES
 
 __all__ = ["lammps_available", "require_lammps", "simulate", "INSTALL_HINT", "SERVO"]
 
@@ -266,7 +267,7 @@ class _Biaxial:
         self.integral = {"x": 0.0, "y": 0.0}
         t_end = self.now() + (mu_w_time if mu_w_time is not None else s["compaction_max_time"])
         first, recent, window = True, [], max(1, int(round(1.0 / dt)))
-        while self.now() < t_end - 1e-9:
+        while self.now() < t_end - TOLERANCES.time:
             r = self.chunk(first=first)
             first = False
             self.record(stage, r)

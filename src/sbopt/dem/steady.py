@@ -25,6 +25,8 @@ still hardening and :class:`SteadyStateError` says so.
 Examples
 --------
 >>> import numpy as np
+
+from sbopt.tolerances import DEFAULT as TOLERANCES
 >>> eps = np.linspace(0, 0.1, 1001)
 >>> s = 1.5 + 0.5 * np.exp(-eps / 0.01)        # relaxes to 1.5 after a peak at eps = 0
 >>> st = steady_state(eps, s)
@@ -38,6 +40,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from sbopt.tolerances import DEFAULT as TOLERANCES
 
 __all__ = ["SteadyState", "SteadyStateError", "steady_state", "block_means", "mser_truncation", "MIN_BLOCKS"]
 
@@ -87,8 +91,8 @@ def block_means(strain: np.ndarray, values: np.ndarray, block_strain: float) -> 
     the last, partial block is dropped, and so are empty blocks (coarsely sampled data).
     """
     e = np.asarray(strain, float) - float(strain[0])
-    k = np.floor(e / block_strain + 1e-9).astype(int)
-    n_full = int(np.floor(e[-1] / block_strain + 1e-9))
+    k = np.floor(e / block_strain + TOLERANCES.grid).astype(int)
+    n_full = int(np.floor(e[-1] / block_strain + TOLERANCES.grid))
     means, firsts = [], []
     for b in range(n_full):
         rows = np.flatnonzero(k == b)
@@ -106,7 +110,7 @@ def mser_truncation(x: np.ndarray) -> int:
     for d in range(0, (n - 1) // 2 + 1):
         tail = x[d:]
         v = float(np.sum((tail - tail.mean()) ** 2)) / tail.size**2
-        if v < best - 1e-15 * abs(best if math.isfinite(best) else 0.0):
+        if v < best - TOLERANCES.float_rounding * abs(best if math.isfinite(best) else 0.0):
             best, best_d = v, d
     return best_d
 
@@ -150,7 +154,7 @@ def steady_state(strain, sxx=None, syy=None, *, ratio=None, block_strain: float 
     start = int(firsts[b0])
     last_block = b0 + kept.size - 1
     stop = int(firsts[last_block + 1]) if last_block + 1 < firsts.size else int(
-        np.flatnonzero(np.floor((eps - eps[0]) / block_strain + 1e-9) <= last_block)[-1] + 1)
+        np.flatnonzero(np.floor((eps - eps[0]) / block_strain + TOLERANCES.grid) <= last_block)[-1] + 1)
     c = kept - kept.mean()
     lag1 = float(np.sum(c[1:] * c[:-1]) / np.sum(c * c)) if np.sum(c * c) > 0 else 0.0
     factor = math.sqrt((1 + min(lag1, 0.9)) / (1 - min(lag1, 0.9))) if lag1 > 0 else 1.0

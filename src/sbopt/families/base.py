@@ -19,7 +19,8 @@ from sbopt.scene import Box
 
 __all__ = ["Family", "CORNER_MARGIN", "wall_point"]
 
-#: Default distance (as a fraction of the wall) that a free vertex keeps from a corner.
+#: Default distance (as a fraction of the wall) that a free vertex keeps from a corner: a bound of the
+#: family's parameters (the NLP's domain), not a tolerance.
 CORNER_MARGIN = 1e-3
 
 

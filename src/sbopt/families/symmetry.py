@@ -35,6 +35,7 @@ import numpy as np
 
 from sbopt.box import CORNER_MAP as _CORNER, FLIP as _FLIP, TRANSFORMS, WALL_MAP as _WALL
 from sbopt.box import transform_point as _point
+from sbopt.tolerances import DEFAULT
 
 __all__ = ["TRANSFORMS", "Symmetry", "Reduction", "transform_bands", "path_symmetries", "lattice_symmetries",
            "wall_vertex_symmetries", "verify", "group", "reduction"]
@@ -214,11 +215,12 @@ def _segments(bands, tol):
     return sorted(set(out))
 
 
-def verify(family, box, seed: int = 0, samples: int = 3, tol: float = 1e-9) -> list[str]:
+def verify(family, box, seed: int = 0, samples: int = 3, tol: float = DEFAULT.geometry) -> list[str]:
     """Check every declared symmetry at random parameters; returns the failures (empty: all hold).
 
     The layout at ``A theta + b`` and the transformed layout at ``theta`` must have the same
-    band segments (endpoints compared on a grid of ``tol * box.size``).
+    band segments (endpoints compared on a grid of ``tol * box.size``; ``tol`` defaults to
+    :attr:`sbopt.tolerances.Tolerances.geometry`).
     """
     rng = np.random.default_rng(seed)
     failures = []
@@ -253,12 +255,13 @@ def group(symmetries, n: int, limit: int = 64) -> list[tuple[np.ndarray, np.ndar
     return maps
 
 
-def reduction(symmetries, n: int, theta=None, tol: float = 1e-9) -> Reduction | None:
+def reduction(symmetries, n: int, theta=None, tol: float = DEFAULT.fixed_point) -> Reduction | None:
     """The fixed points of the symmetries that fix ``theta`` (all declared ones if ``theta`` is None).
 
     Returns None when no symmetry applies or when the fixed points are all of parameter space.
     The free parameters are chosen by QR with column pivoting (deterministic); the others are
-    affine functions of them.
+    affine functions of them. A symmetry fixes ``theta`` when its image is within ``tol``
+    (:attr:`sbopt.tolerances.Tolerances.fixed_point`) of it.
     """
     import scipy.linalg
 
@@ -277,10 +280,10 @@ def reduction(symmetries, n: int, theta=None, tol: float = 1e-9) -> Reduction | 
     _, _, piv = scipy.linalg.qr(B.T, pivoting=True)
     free = np.sort(piv[:k])
     T = B @ np.linalg.inv(B[free])
-    T[np.abs(T) < 1e-12] = 0.0
+    T[np.abs(T) < DEFAULT.roundoff] = 0.0
     T[free] = np.eye(k)
     c = p - T @ p[free]
-    c[np.abs(c) < 1e-12] = 0.0
+    c[np.abs(c) < DEFAULT.roundoff] = 0.0
     names = tuple(sorted({s.transform for s in syms}, key=TRANSFORMS.index))
     return Reduction(names, tuple(int(i) for i in free), tuple(tuple(float(a) for a in row) for row in T),
                      tuple(float(x) for x in c))

@@ -138,7 +138,8 @@ def model_curve(model: str, aspect, mu: float, mu_w: float = 0.0):
     raise InputError(f"model must be one of {', '.join(MODELS)}, got {model!r}")
 
 
-#: A model is reported as rejected when its chi^2 is this improbable (p-value below it).
+#: A model is reported as rejected when its chi^2 is this improbable (p-value below it): a significance
+#: level, not a tolerance.
 REJECT_P = 1e-3
 
 
@@ -288,6 +289,7 @@ def fit(data: Measurements, model: str) -> FitResult:
     best = None
     starts = [np.clip(p0, lo, hi) for p0 in starts]  # e.g. all s = 1 gives mu0 = 0 below the lower bound
     for p0 in starts:
+        # xtol, ftol, gtol: scipy's own stopping options
         r = least_squares(f, p0, bounds=(lo, hi), jac="3-point", x_scale="jac", xtol=1e-14, ftol=1e-14, gtol=1e-14)
         if best is None or r.cost < best.cost:
             best = r
@@ -301,7 +303,7 @@ def fit(data: Measurements, model: str) -> FitResult:
                              f"{', '.join(names)} = {', '.join(f'{v:.6g}' for v in r.x)} (aspect ratios down to "
                              f"{float(np.min(data.aspect)):.3g}); the model is not usable on these data")
     sv = np.linalg.svd(J, compute_uv=False)
-    if sv[-1] <= 1e-10 * sv[0]:
+    if sv[-1] <= TOLERANCES.fit_rank * sv[0]:
         raise InputError(f"model '{model}': the data do not determine {', '.join(names)} "
                          "(e.g. mu_w needs points below the joining aspect, where the incomplete X beats the X)")
     cov = np.linalg.inv(J.T @ J)

@@ -58,8 +58,8 @@ __all__ = [
 ]
 
 _HALF_PI = math.pi / 2
-_EDGE = 1e-6  # alpha2 stays this far from pi/2 (a vertical band)
-_IPOPT = {
+_EDGE = TOLERANCES.angle_edge  # alpha2 stays this far inside (0, pi/2): no vertical band
+_IPOPT = {  # IPOPT's own options
     "ipopt.print_level": 0,
     "ipopt.sb": "yes",
     "print_time": False,
@@ -285,7 +285,7 @@ class IncompleteXSolver:
         beta, phi = math.atan(t), math.atan(mu)
         if x0 is None:
             x0 = self._start(t, mu, mu_w)
-        sol = self._solver(x0=x0, p=[t, mu, mu_w], lbx=[1e-6, 0, 0, 0], ubx=[_HALF_PI - _EDGE, ca.inf, ca.inf, ca.inf],
+        sol = self._solver(x0=x0, p=[t, mu, mu_w], lbx=[_EDGE, 0, 0, 0], ubx=[_HALF_PI - _EDGE, ca.inf, ca.inf, ca.inf],
                            lbg=[0, 0, 0, 0, TOLERANCES.strict], ubg=[0, 0, 0, ca.inf, ca.inf])
         stats = self._solver.stats()
         xs = np.asarray(sol["x"]).ravel()
@@ -295,23 +295,23 @@ class IncompleteXSolver:
         a2 = max(float(xs[0]), beta)  # the bound alpha2 >= beta holds to 1e-13; clip the rounding
         state = model_at(a2, t, mu, mu_w)  # forces and dissipation parts at the optimum (same equations)
         rel = abs(state.stress_ratio - xs[3]) / xs[3]
-        if rel > 1e-8:
+        if rel > TOLERANCES.model_agreement:
             raise NumericalError(f"incomplete X: NLP and force balance disagree at aspect={t:g} (rel {rel:.2e})")
-        joined = a2 - beta < 1e-7
+        joined = a2 - beta < TOLERANCES.at_bound
         return IncompleteXResult(t, mu, mu_w, ok, str(stats["return_status"]), int(stats["iter_count"]), joined, state)
 
     @staticmethod
     def _start(t: float, mu: float, mu_w: float) -> list[float]:
         """A feasible start: the first of alpha_MC, the middle of [beta, alpha_MC], beta (+) that balances."""
         beta, a_mc = max(math.atan(t), math.atan(mu)), theory.alpha_mc(mu)
-        for a in (a_mc, (beta + a_mc) / 2, beta + 1e-6):
+        for a in (a_mc, (beta + a_mc) / 2, beta + 1e-6):  # start points (not tolerances)
             a = min(max(a, beta + TOLERANCES.strict), _HALF_PI - 0.01)
             try:
                 st = model_at(a, t, mu, mu_w)
             except InputError:
                 continue
             return [a, st.P1, st.P2, st.stress_ratio]
-        return [beta + 1e-6, 1.0, 1.0, 1.0]
+        return [beta + 1e-6, 1.0, 1.0, 1.0]  # a start point
 
     def sweep(self, aspects, mu: float, mu_w: float) -> list[IncompleteXResult]:
         """:meth:`solve` over ``aspects`` in the given order, each warm-started from the previous optimum."""

@@ -63,7 +63,10 @@ def x_curve(aspects, mu: float, mu_w: float = 0.0, method: str = "nlp") -> list[
 
 
 def x_curve_minimum(mu: float, mu_w: float = 0.0, bracket: tuple[float, float] = (0.5, 3.0), xatol: float = 1e-5) -> tuple[float, float]:
-    """``(aspect, s)`` at the minimum of the X curve, by bounded Brent search on the evaluator."""
+    """``(aspect, s)`` at the minimum of the X curve, by bounded Brent search on the evaluator.
+
+    ``xatol`` is scipy's own stopping option of the search (``minimize_scalar``), not a tolerance of sbopt.
+    """
     lo, hi = bracket
     if not (mu < lo < hi):
         raise InputError(f"bracket must satisfy mu < lo < hi, got mu={mu!r}, bracket={bracket!r}")

@@ -18,6 +18,7 @@ from collections import defaultdict
 
 from sbopt.layout.search import LayoutResult
 from sbopt.scene import Box
+from sbopt.tolerances import DEFAULT as TOLERANCES
 
 __all__ = ["band_polylines", "layout_to_configuration"]
 
@@ -28,7 +29,7 @@ def _simplify(points: list[tuple[float, float]], closed: bool) -> list[tuple[flo
     def straight(p, q, r) -> bool:
         ax, ay, bx, by = q[0] - p[0], q[1] - p[1], r[0] - q[0], r[1] - q[1]
         cross = ax * by - ay * bx
-        return abs(cross) <= 1e-12 * math.hypot(ax, ay) * math.hypot(bx, by) and ax * bx + ay * by > 0
+        return abs(cross) <= TOLERANCES.roundoff * math.hypot(ax, ay) * math.hypot(bx, by) and ax * bx + ay * by > 0
 
     pts = list(points)
     changed = True

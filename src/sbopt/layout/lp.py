@@ -32,6 +32,7 @@ import scipy.sparse as sp
 
 from sbopt.box import corner_jump
 from sbopt.layout.grid import Grid, LayoutInputError, Segments
+from sbopt.tolerances import DEFAULT as TOLERANCES
 
 __all__ = ["SOLVERS", "LayoutInfeasibleError", "LPSolution", "node_matrix", "corner_jumps", "solve_lp", "price"]
 
@@ -187,6 +188,6 @@ def price(y: np.ndarray, lam: float, cand: Segments, mu: float) -> np.ndarray:
     the optimum. A floor on the capacity keeps ``mu = 0`` well defined.
     """
     a, c = costs(cand, mu)
-    cap = np.maximum(a + lam * c, 1e-12 * cand.length)
+    cap = np.maximum(a + lam * c, TOLERANCES.roundoff * cand.length)
     g = np.einsum("ij,ij->i", y[cand.start] - y[cand.end], cand.tangent)
     return np.abs(g) / cap - 1.0

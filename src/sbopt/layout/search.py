@@ -161,7 +161,7 @@ def layout_search(
     initial_step: int = 2,
     max_rounds: int = 50,
     max_add: int | None = None,
-    tol: float = 1e-6,
+    tol: float = TOLERANCES.pricing,
     solver: str = "HIGHS",
 ) -> LayoutResult:
     """Least-dissipation rigid-block mechanism with bands between the nodes of a grid.
@@ -181,7 +181,8 @@ def layout_search(
     max_add : int, optional
         Candidates added per round (default ``max(500, current // 2)``), most violated first.
     tol : float
-        A candidate is violated if ``|dy . t| > (1 + tol) (a + lambda c)``.
+        A candidate is violated if ``|dy . t| > (1 + tol) (a + lambda c)`` (default
+        :attr:`sbopt.tolerances.Tolerances.pricing`).
     solver : {"HIGHS", "CLARABEL"}
         HiGHS (simplex) returns a vertex, i.e. a sparse mechanism; Clarabel (interior
         point) the centre of the optimal face.

@@ -45,7 +45,7 @@ def plot_stress_ratio_curve(cat, ax=None):
         ax.axhline(theory.stress_ratio_min(mu), color=colour, ls="--", lw=0.8,
                    label=f"s_min, mu = {mu:g} (paper)")
         tt = np.linspace(t_all.min(), t_all.max(), 200)
-        ok = tt > mu * (1 + 1e-6)
+        ok = tt > mu * (1 + 1e-6)  # drawn from just above the X's divergence at tan(beta) = mu
         if ok.any():
             ax.plot(tt[ok], theory.x_stress_ratio(tt[ok], mu), color=colour, lw=1,
                     label=f"X: s(beta), mu = {mu:g} (paper)")

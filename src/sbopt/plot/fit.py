@@ -19,6 +19,7 @@ import logging
 import numpy as np
 
 from sbopt.errors import InputError
+from sbopt.tolerances import DEFAULT as TOLERANCES
 
 log = logging.getLogger("sbopt")
 
@@ -42,7 +43,7 @@ def plot_fit(data, result, ax=None):
     mu_w = result.params.get("mu_w", (0.0, 0.0))[0]
     tt = np.linspace(float(np.min(data.aspect)), float(np.max(data.aspect)), 300)
     if result.model == "x":
-        tt = tt[tt > mu * (1 + 1e-9)]
+        tt = tt[tt > mu * (1 + TOLERANCES.strict)]
     try:
         curve = model_curve(result.model, tt, mu, mu_w)
         ax.plot(tt, curve, "C3-", label=f"{result.model}: " + ", ".join(f"{k} = {v:.4g}" for k, (v, _) in result.params.items()

@@ -16,6 +16,7 @@ import numpy as np
 
 from sbopt.plot._base import new_axes
 from sbopt.plot.configuration import scene_text
+from sbopt.tolerances import TINY
 
 __all__ = ["plot_layout"]
 
@@ -29,7 +30,7 @@ def plot_layout(result, scene, ax=None):
     if nx * ny <= 2500:
         gx, gy = np.meshgrid(np.linspace(0, W, nx), np.linspace(0, H, ny))
         ax.plot(gx.ravel(), gy.ravel(), ".", color="0.8", ms=2)
-    smax = max([abs(b.slip) for b in result.bands] + [1e-300])
+    smax = max([abs(b.slip) for b in result.bands] + [TINY])
     for b in result.bands:
         ax.plot([b.start[0], b.end[0]], [b.start[1], b.end[1]], color="tab:blue",
                 lw=0.5 + 3.0 * abs(b.slip) / smax, solid_capstyle="round")
