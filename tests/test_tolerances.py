@@ -26,15 +26,33 @@ from sbopt.tolerances import DEFAULT, Tolerances
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "sbopt"
 
-#: The modules whose tolerances come from sbopt.tolerances (issue 15).
-SCANNED = ["evaluate.py", "statics.py", "mechanisms.py", "ranking.py", "nlp", "search", "detection"]
+#: Every module of the package (issue 15), found rather than listed, so that a new module is scanned
+#: too. The one exception is the home of the tolerances, whose field defaults are the literals.
+SCANNED = sorted(p.relative_to(SRC).as_posix() for p in SRC.rglob("*.py") if p != SRC / "tolerances.py")
 
-#: Literals in those modules that are not tolerances, each with the reason (file, literal): count.
+#: The literals in the package that are not tolerances, each with the reason (file, literal): count.
 ALLOWED = {
+    # solvers' own options
     ("nlp/solver.py", "1e-12"): 4,  # IPOPT's options tol, constr_viol_tol and the warm-start bound pushes
     ("nlp/solver.py", "1e-10"): 1,  # IPOPT's mu_init of a warm start
+    ("friction/incomplete_x.py", "1e-13"): 2,  # IPOPT's options tol and constr_viol_tol
+    ("friction/fitting.py", "1e-14"): 3,  # scipy least_squares' xtol, ftol, gtol
+    ("friction/x_curve.py", "1e-5"): 1,  # scipy minimize_scalar's xatol (x_curve_minimum's keyword)
+    ("lp.py", "1e-9"): 1,  # Backend.feas_tol of HiGHS: the accuracy the solver declares, not sbopt's threshold
+    ("lp.py", "1e-7"): 1,  # Backend.feas_tol of Clarabel: likewise
+    # weights, steps and start points
     ("nlp/projection.py", "1e-10"): 1,  # VELOCITY_WEIGHT: a regularisation weight in the objective
     ("ranking.py", "1e-2"): 1,  # flat_parameters' step delta (a probe distance, not a tolerance)
+    ("friction/incomplete_x.py", "1e-6"): 2,  # start points of the incomplete X's NLP just above beta
+    # bounds of a domain and physical ranges
+    ("families/base.py", "1e-3"): 1,  # CORNER_MARGIN: the distance of a free vertex from a corner (a bound)
+    ("dem/params.py", "1e-6"): 3,  # RANGES: lower ends of strain rate, pressure, time step (input ranges)
+    ("dem/params.py", "1e-4"): 1,  # RANGES: the lower end of dump_strain
+    ("dem/params.py", "1e-3"): 2,  # SimParams defaults: strain rate and time step (physical parameters)
+    ("dem/params.py", "0.3e-6"): 1,  # estimated_cpu_s: 0.3 us per disc and step (a measured cost)
+    # statistics and drawing
+    ("friction/fitting.py", "1e-3"): 1,  # REJECT_P: a significance level
+    ("plot/catalogue.py", "1e-6"): 1,  # the X curve is drawn from just above its divergence (a drawing range)
 }
 
 _SMALL = re.compile(r"\d+(\.\d*)?[eE]-\d+|0\.0*[1-9]\d*")
@@ -49,13 +67,21 @@ def _small_literals(path: Path) -> list[str]:
 
 def test_no_literal_tolerances_outside_tolerances_py():
     found: dict[tuple[str, str], int] = {}
-    for entry in SCANNED:
-        paths = sorted((SRC / entry).rglob("*.py")) if (SRC / entry).is_dir() else [SRC / entry]
-        for path in paths:
-            for lit in _small_literals(path):
-                key = (path.relative_to(SRC).as_posix(), lit)
-                found[key] = found.get(key, 0) + 1
+    for rel in SCANNED:
+        for lit in _small_literals(SRC / rel):
+            found[(rel, lit)] = found.get((rel, lit), 0) + 1
     assert found == ALLOWED
+
+
+def test_the_scan_covers_the_package():
+    # every subpackage and the modules named in issue 15 are scanned; only tolerances.py is not
+    pkgs = {p.parent.relative_to(SRC).as_posix() for p in SRC.rglob("__init__.py")}
+    assert pkgs <= {str(Path(m).parent) for m in SCANNED}
+    for m in ["theory.py", "geometry.py", "catalogue.py", "linear.py", "layout/lp.py", "cli/optimize.py",
+              "friction/fitting.py", "families/symmetry.py", "dem/steady.py", "plot/layout.py", "kinematics.py"]:
+        assert m in SCANNED
+    assert "tolerances.py" not in SCANNED
+    assert len(SCANNED) == len(list(SRC.rglob("*.py"))) - 1
 
 
 def test_the_scan_sees_a_literal():
