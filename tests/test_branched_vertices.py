@@ -97,14 +97,18 @@ def test_junctions_stay_on_their_bands(scene):
 
 
 def test_keep_topology_keeps_what_the_bare_nlp_breaks():
-    # measured: from this start the NLP without the topology constraints ends in a layout of another
-    # topology (a junction run through the crossing of the X) with a "stress ratio" of 1.05, far below
-    # anything realizable here (the X: theory.x_stress_ratio); with them the topology stays, every
-    # segment and wall edge keeps min_length, and the evaluator confirms the optimum
+    # measured when written: from this start the NLP without the topology constraints ended in a layout
+    # of another topology (a junction run through the crossing of the X) with a "stress ratio" of 1.05,
+    # far below anything realizable here (the X: theory.x_stress_ratio). Whether the bare NLP strays
+    # depends on its path (after the LP layer's presolve change it no longer does from this start), so
+    # only this is asserted of it: it never reports a realizable layout of its own topology below the X.
+    # With the constraints the topology stays, every segment and wall edge keeps min_length, and the
+    # evaluator confirms the optimum.
     scene = Scene.from_aspect(1.0, **FRICTIONAL)
     fam = free_vertex_family(x_with_top_lens(scene, 0.55, 0.5, 0.45), scene.box)
     bare = FamilySolver(replace(fam, keep_topology=False)).solve(scene)
-    assert not bare.topology_preserved
+    if bare.topology_preserved and bare.check is not None and bare.check.realizable:
+        assert bare.check.stress_ratio >= float(theory.x_stress_ratio(1.0, FRICTIONAL["mu"])) - 1e-6
     res = FamilySolver(fam).solve(scene)
     assert res.success and res.topology_preserved
     nodes = [tuple(p) for p in res.configuration.nodes]

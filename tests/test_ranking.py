@@ -91,6 +91,26 @@ def test_catalogue_round_trip_and_rebuild(tmp_path):
         assert paths[key].exists() and paths[key].stat().st_size > 1000
 
 
+def test_a_catalogue_of_schema_1_without_bands_is_read_and_rebuilt(tmp_path):
+    """Files written before configurations carried their bands (schema /1) still read; their layouts
+    are rebuilt from the family spec, and the evaluator gives the stored e (second method)."""
+    import json
+
+    sc = Scene.from_aspect(1.0, mu=MU, wall_friction=0.1)
+    cat = sweep(sc, [1.1], max_cells=1, max_reflections=1, workers=1, progress=False)
+    d = cat.to_dict()
+    d["schema"] = "sbopt.catalogue/1"
+    for r in d["rankings"]:
+        for c in r["configurations"]:
+            del c["bands"]
+    (tmp_path / "catalogue.json").write_text(json.dumps(d))
+    back = read_catalogue(tmp_path)
+    for r in back.rankings:
+        for c in r.configurations:
+            assert c.bands == ()
+            assert evaluate(r.scene, rebuild(c, r.scene)).dissipation == pytest.approx(c.dissipation, rel=1e-7)
+
+
 def test_process_pool_and_dask_give_the_serial_answer():
     distributed = pytest.importorskip("dask.distributed")
     sc = Scene.from_aspect(1.0, mu=MU)

@@ -35,7 +35,10 @@ from sbopt.scene import Scene
 __all__ = ["Catalogue", "sweep", "write_catalogue", "read_catalogue", "rebuild", "parse_range", "range_size",
            "processes", "estimate_memory", "SCHEMA", "SCENE_BYTES", "ENTRY_BYTES"]
 
-SCHEMA = "sbopt.catalogue/1"
+SCHEMA = "sbopt.catalogue/2"
+#: Older schemas read as they are (/1: configurations without their bands, rebuilt from the family spec;
+#: settings without the searched space, which was the paper's).
+READABLE = ("sbopt.catalogue/1", SCHEMA)
 
 
 @dataclass(frozen=True)
@@ -59,8 +62,8 @@ class Catalogue:
 
     @classmethod
     def from_dict(cls, d) -> "Catalogue":
-        if d.get("schema") != SCHEMA:
-            raise InputError(f"not a sbopt catalogue (schema {d.get('schema')!r}, expected {SCHEMA!r})")
+        if d.get("schema") not in READABLE:
+            raise InputError(f"not a sbopt catalogue (schema {d.get('schema')!r}, expected one of {list(READABLE)})")
         return cls(tuple(Ranking.from_dict(r) for r in d["rankings"]), dict(d["settings"]))
 
 
