@@ -336,7 +336,17 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
     outs = solve_families(scene, fams, workers=workers, progress=progress, retries=retries, seed=seed, screen=screen)
     grid_oc = grid_fam = None
     if grid:
+        bar = None
+        if progress:
+            import sys
+
+            from tqdm.auto import tqdm
+
+            bar = tqdm(total=1, desc=f"{grid} x {grid} grid layout", leave=False, file=sys.stderr)
         grid_oc, grid_fam = grid_outcome(scene, grid)
+        if bar is not None:
+            bar.update()
+            bar.close()
     solved = [(f, o.result) for f, o in zip(fams, outs) if o.verdict == "solved"]
     if grid_oc is not None and grid_oc.verdict == "solved" and space == "branched":
         solved.append((grid_fam, grid_oc.result))
