@@ -179,3 +179,52 @@ def test_mu_to_zero():
     sc = Scene.from_aspect(0.5, mu=1e-9)
     res = FamilySolver(LAMBDA).solve(sc, theta0=[0.3])
     assert res.success and res.dissipation >= 0 and res.dissipation < 1e-7
+
+
+def _counting_evaluator(monkeypatch):
+    """Count the driver's evaluator calls (the evaluator itself unchanged)."""
+    import sbopt.nlp.method as method
+
+    calls = []
+
+    def counted(*a, **kw):
+        calls.append(1)
+        return evaluate(*a, **kw)
+
+    monkeypatch.setattr(method, "evaluate", counted)
+    return calls
+
+
+def test_a_family_without_parameters_is_evaluated_once(monkeypatch):
+    """The X has no parameters: theta* is the start, so the check at theta* is the start's evaluation
+    (not repeated). CLOSED FORM: the paper's X curve s(beta) with frictional walls; the EVALUATOR run
+    afresh here agrees with the result and with its check."""
+    sc = Scene.from_aspect(1.2, mu=0.226, wall_friction=0.12)
+    solver = FamilySolver(x_pattern())
+    calls = _counting_evaluator(monkeypatch)
+    for _ in range(2):  # a first and a second (warm) solve
+        calls.clear()
+        res = solver.solve(sc)
+        assert len(calls) == 1
+        assert res.success and res.topology_preserved and not res.degenerate
+        assert res.stress_ratio == pytest.approx(float(theory.x_stress_ratio(1.2, 0.226)), rel=1e-10)
+        fresh = evaluate(sc, x_pattern().configuration([], sc.box))
+        assert res.check.realizable and res.check.dissipation == pytest.approx(fresh.dissipation, rel=1e-12)
+        _check_against_evaluator(res, sc)
+
+
+def test_breaking_check_does_not_evaluate_a_candidate_that_is_not_lower(monkeypatch):
+    """The Lambda path from its symmetric start t = 1/2 at tan(beta) = tan(alpha_MC)/2: the symmetric
+    optimum is the minimum (CLOSED FORM: both segments at alpha_MC, e = e_d(alpha_MC)); the
+    symmetry-breaking check's candidate is not lower, so it is not evaluated. On the fixed points of the
+    mirror the Lambda has no free parameter: the optimum is the start, evaluated once (before: 3 calls)."""
+    mu = 0.3
+    a = theory.alpha_mc(mu)
+    sc = Scene.from_aspect(math.tan(a) / 2, mu=mu)
+    calls = _counting_evaluator(monkeypatch)
+    res = FamilySolver(LAMBDA).solve(sc)
+    assert res.symmetry == ("mirror_x",) and res.symmetry_check == "stable" and len(calls) == 1
+    assert any("perturbed start gave e = " in n and "not lower" in n for n in res.notes)
+    assert res.theta == pytest.approx([0.5], abs=1e-9)
+    assert res.dissipation == pytest.approx(theory.diagonal_dissipation(a, mu), rel=1e-10)
+    _check_against_evaluator(res, sc)

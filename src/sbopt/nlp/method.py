@@ -223,19 +223,25 @@ class FamilySolver:
         # the pushed, infeasible start they can include rows that are dependent on the feasible set,
         # and IPOPT then stops at spurious points (measured: the Lambda path stuck at the push)
         x_ref = np.concatenate([res.theta, res.x[n_sym:]])
+        tol = self.tol.e_atol + self.tol.e_rtol * abs(res.dissipation)
         try:
             nlp = self._nlp(reference, mech, x_ref, scene_parameters(scene), None)
-            cand = self._finish(scene, nlp, nlp.solve(scene, x0, rounds=self.rounds), reference, mech, [], None)
+            raw = nlp.solve(scene, x0, rounds=self.rounds)
+            # only a lower e can replace the symmetric optimum: a candidate that is not lower keeps
+            # ``res`` whatever the evaluator says of it, so it is neither rebuilt nor evaluated
+            cand = self._finish(scene, nlp, raw, reference, mech, [], None) if raw["e"] < res.dissipation - tol else None
         except (ConfigurationError, RuntimeError) as exc:
             return replace(res, notes=res.notes + (f"symmetry-breaking check not possible ({exc})",),
                            symmetry_check="failed")
-        tol = self.tol.e_atol + self.tol.e_rtol * abs(res.dissipation)
-        usable = cand.success and cand.check is not None and cand.check.realizable
+        usable = cand is not None and cand.success and cand.check is not None and cand.check.realizable
         if usable and cand.dissipation < res.dissipation - tol:
             return replace(cand, symmetry_check="broken", notes=cand.notes + (
                 f"symmetry broken: the optimum on the fixed points of {', '.join(red.transforms)} has "
                 f"e = {res.dissipation:.12g}; from a perturbed start the full NLP found e = {cand.dissipation:.12g}",))
-        what = f"e = {cand.dissipation:.12g}" if usable else f"no better realizable point ({cand.status})"
+        if cand is None and raw["success"] and raw["violation"] <= self.tol.nlp_violation:
+            what = f"e = {raw['e']:.12g}"
+        else:
+            what = f"no better realizable point ({raw['status']})"
         return replace(res, symmetry_check="stable", notes=res.notes + (
             f"symmetric under {', '.join(red.transforms)} ({red.n_free} of {fam.n_params} parameters free); "
             f"the full NLP from a perturbed start gave {what}, not lower",))
@@ -281,7 +287,7 @@ class FamilySolver:
         if not ev.realizable and raw["status"] == "Maximum_Iterations_Exceeded":
             notes.append(f"the start is not realizable and the NLP did not converge in "
                          f"{UNREALIZABLE_START_ITER} iterations (the cap for such starts)")
-        return self._finish(scene, nlp, raw, reference, mech, notes, red)
+        return self._finish(scene, nlp, raw, reference, mech, notes, red, start=(th1, ev))
 
     def _start(self, scene: Scene, reference: Configuration, ev: Evaluation, theta: np.ndarray,
                red: Reduction | None) -> tuple[Mechanism, np.ndarray, list]:
@@ -315,9 +321,30 @@ class FamilySolver:
             notes.append("the start is not realizable; the NLP started from zero forces")
         return mech, x0, notes
 
+    def _rebuild(self, scene: Scene, theta: np.ndarray, reference: Configuration, start: tuple | None, lean: bool,
+                 notes: list) -> tuple:
+        """``(configuration, topology preserved, evaluation)`` at ``theta*`` (the evaluation None when ``lean``).
+
+        ``start = (theta_start, evaluation)``: the reference's own parameters and its evaluation in this
+        scene with these tolerances. When ``theta*`` is exactly ``theta_start`` (a family without
+        parameters, or IPOPT did not move them) the configuration is the reference and the evaluator's
+        answer is that evaluation: building and evaluating it again would repeat the same computation.
+        """
+        if start is not None and np.array_equal(theta, start[0]):
+            return reference, True, None if lean else start[1]
+        cfg, preserved, check = None, False, None
+        try:
+            cfg = self.family.configuration(theta, scene.box)
+            preserved = cfg.is_isomorphic(reference)
+            check = None if lean else evaluate(scene, cfg, self.tol)
+        except ConfigurationError as exc:
+            notes.append(f"the optimum does not rebuild: {exc}")
+        return cfg, preserved, check
+
     def _finish(self, scene: Scene, nlp: FamilyNLP, raw: dict, reference: Configuration, mech: Mechanism,
-                notes: list, red: Reduction | None) -> OptimizationResult:
-        """The result of one NLP solve: rebuild, isomorphism check, evaluator check, boundary hand-on."""
+                notes: list, red: Reduction | None, start: tuple | None = None) -> OptimizationResult:
+        """The result of one NLP solve: rebuild, isomorphism check, evaluator check, boundary hand-on
+        (``start``: see :meth:`_rebuild`)."""
         fam, tol = self.family, self.tol
         box = scene.box
         notes = list(notes)
@@ -335,13 +362,7 @@ class FamilySolver:
         lean = not success and not self.check_failed
         if lean:
             notes.append("the NLP failed: the evaluator was not run at theta*")
-        check, cfg, preserved = None, None, False
-        try:
-            cfg = fam.configuration(theta, box)
-            preserved = cfg.is_isomorphic(reference)
-            check = None if lean else evaluate(scene, cfg, tol)
-        except ConfigurationError as exc:
-            notes.append(f"the optimum does not rebuild: {exc}")
+        cfg, preserved, check = self._rebuild(scene, theta, reference, start, lean, notes)
         if not preserved:
             notes.append("the optimum's layout is not the family's topology (bands merged or crossed)")
         boundary = None
