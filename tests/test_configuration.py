@@ -112,3 +112,40 @@ def test_bad_json():
         Configuration.from_json("{not json")
     with pytest.raises(ConfigurationError, match="box"):
         Configuration.from_dict({"bands": []})
+
+
+def _vf2(a, b):
+    """The definition, by networkx's VF2 search (the second method against the identity fast path)."""
+    nm = lambda u, v: u["walls"] == v["walls"]  # noqa: E731
+    em = lambda u, v: sorted(e["slope"] for e in u.values()) == sorted(e["slope"] for e in v.values())  # noqa: E731
+    return nx.is_isomorphic(a.graph, b.graph, node_match=nm, edge_match=em)
+
+
+def test_isomorphism_agrees_with_a_full_search():
+    """``is_isomorphic`` tries the identity of domain numbers first: on moved layouts, mirror images
+    (numbered differently), other topologies and layouts with swapped labels it must agree with VF2."""
+    import numpy as np
+
+    from sbopt.families import lattice as lattice_family
+    from sbopt.families import mirrored, path_family
+    from sbopt.families.branched import branched_family
+
+    box = Box(1.0, 0.8)
+    rng = np.random.default_rng(3)
+    fams = [path_family(("top", "bottom"), "BL", "TR"), lattice_family(2, 1), branched_family("x-lens"),
+            mirrored(path_family(("top",), "BL", "BR"))]
+    cfgs = []
+    for fam in fams:
+        th = np.asarray(fam.theta0, float)
+        moved = np.clip(th + 0.01 * rng.standard_normal(len(th)), fam.lower, fam.upper)
+        cfgs += [fam.configuration(th, box), fam.configuration(moved, box)]
+    cfgs.append(Configuration.from_bands(box, diagonal(1.0, 0.8, True)))
+    cfgs.append(Configuration.from_bands(box, diagonal(1.0, 0.8, False)))  # slope signs differ: not isomorphic
+    mirror = [[(1.0 - x, y) for x, y in band] for band in cfgs[0].bands]
+    cfgs.append(Configuration.from_bands(box, mirror))
+    pairs = [(a, b) for a in cfgs for b in cfgs]
+    verdicts = [a.is_isomorphic(b) for a, b in pairs]
+    assert verdicts == [_vf2(a, b) for a, b in pairs]
+    assert any(verdicts) and not all(verdicts)
+    assert cfgs[0]._labels() == cfgs[1]._labels()  # the fast path is taken for a moved layout ...
+    assert cfgs[0]._labels() != cfgs[-1]._labels()  # ... VF2 for its mirror image

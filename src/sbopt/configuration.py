@@ -296,8 +296,22 @@ class Configuration:
             keys.append(nx.weisfeiler_lehman_graph_hash(g, node_attr="label", edge_attr="label", iterations=4))
         return min(keys)
 
+    def _labels(self) -> tuple[dict, dict]:
+        """Per domain index its walls, per pair of domain indices the sorted slope signs between them:
+        the labelled graph that :meth:`is_isomorphic` compares."""
+        edges: dict[tuple[int, int], list[int]] = {}
+        for s in self.segments:
+            edges.setdefault((min(s.a, s.b), max(s.a, s.b)), []).append(s.slope_sign)
+        return ({d.index: "".join(w[0] for w in d.walls) for d in self.domains},
+                {k: sorted(v) for k, v in edges.items()})
+
     def is_isomorphic(self, other: "Configuration") -> bool:
-        """Same topology (domains labelled by walls, segments by slope sign), ignoring positions."""
+        """Same topology (domains labelled by walls, segments by slope sign), ignoring positions.
+
+        When the domains are numbered alike (a layout rebuilt after a small move of its vertices) the
+        identity is an isomorphism and is found first; otherwise networkx searches for one (VF2)."""
+        if self._labels() == other._labels():
+            return True
         nm = lambda a, b: a["walls"] == b["walls"]  # noqa: E731
         em = lambda a, b: sorted(e["slope"] for e in a.values()) == sorted(e["slope"] for e in b.values())  # noqa: E731
         return nx.is_isomorphic(self.graph, other.graph, node_match=nm, edge_match=em)
