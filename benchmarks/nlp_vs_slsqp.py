@@ -44,7 +44,7 @@ from sbopt.scene import Scene  # noqa: E402
 
 FTOL = 1e-10
 FIELDS = ["case", "n_params", "slsqp_s", "slsqp_calls", "slsqp_ok", "slsqp_e", "slsqp_err_eval", "slsqp_err_exact",
-          "nlp_cold_s", "nlp_warm_s", "ipopt_warm_s", "nlp_ok", "nlp_e", "nlp_err_eval", "nlp_err_exact",
+          "nlp_cold_s", "nlp_warm_s", "ipopt_warm_s", "nlp_resumed_s", "resumed_err_eval", "resumed_ratio", "resumed", "nlp_ok", "nlp_e", "nlp_err_eval", "nlp_err_exact",
           "ratio", "target", "met", "note"]
 
 
@@ -87,6 +87,10 @@ def measure(name, fam, scene, start, e_exact, runs):
     t_cold = time.perf_counter() - t0
     t_w, _, res = _median_time(lambda: solver.solve(scene, theta0=th0), runs)
     n_ok = bool(res.success and res.check is not None and res.check.realizable)
+    # the sweep's path: resumed from the optimum of a neighbouring scene (aspect 1 % larger)
+    prev = solver.solve(scene.replace(aspect=scene.box.aspect * 1.01), theta0=th0)
+    t_r, _, res_r = _median_time(lambda: solver.solve(scene, warm=prev), runs)
+    resumed = any("resumed" in n for n in res_r.notes)
     n_eval = _eval_e(fam, scene, res.theta)
     ratio = t_s / t_w
     calls = out["nfev"]
@@ -102,7 +106,9 @@ def measure(name, fam, scene, start, e_exact, runs):
     return {"case": name, "n_params": fam.n_params, "slsqp_s": t_s, "slsqp_calls": calls, "slsqp_ok": s_ok,
             "slsqp_e": out["e"] if s_ok else float("nan"), "slsqp_err_eval": _err(out["e"], s_eval) if s_ok else float("nan"),
             "slsqp_err_exact": _err(out["e"], e_exact) if s_ok else float("nan"), "nlp_cold_s": t_cold,
-            "nlp_warm_s": t_w, "ipopt_warm_s": res.time_s, "nlp_ok": n_ok, "nlp_e": res.dissipation,
+            "nlp_warm_s": t_w, "ipopt_warm_s": res.time_s,
+            "nlp_resumed_s": t_r, "resumed_err_eval": _err(res_r.dissipation, _eval_e(fam, scene, res_r.theta)),
+            "resumed_ratio": t_s / t_r, "resumed": resumed, "nlp_ok": n_ok, "nlp_e": res.dissipation,
             "nlp_err_eval": _err(res.dissipation, n_eval), "nlp_err_exact": _err(res.dissipation, e_exact),
             "ratio": ratio, "target": target, "met": met, "note": note}, (solver, th0)
 
@@ -165,10 +171,12 @@ def write(rows, profiles, meta, out: Path):
           "`FamilySolver` with the default options (ipopt.tol = 1e-12), on-disk cache off. Cold: first solve of a new "
           "solver, compile included. Warm: the same solver again from the same start (median of the runs). "
           "`err eval`: |e - e_evaluator| with the evaluator run afresh at the method's own optimum; `err exact`: "
-          "against the paper's closed form where there is one. Ratio: SLSQP time / NLP warm time. Target (issue 12): "
+          "against the paper's closed form where there is one. Ratio: SLSQP time / NLP warm time. Resumed: the sweep's "
+          "path, `solve(scene, warm=previous)` from the optimum of a neighbouring scene (aspect 1 % larger): the "
+          "neighbour's NLP from its solution, without projection or start evaluation (IPOPT and the check only). Target (issue 12): "
           ">= 10x where SLSQP needs more than 3 evaluator calls, never slower than SLSQP.", "",
           "| case | params | SLSQP | calls | SLSQP e | err eval | err exact | NLP cold | NLP warm | IPOPT of the returned solve | "
-          "NLP e | err eval | err exact | ratio | target | met | note |", "|" + "---|" * 17]
+          "NLP e | err eval | err exact | ratio | target | met | resumed | err eval | ratio | note |", "|" + "---|" * 20]
     for r in rows:
         md.append("| " + " | ".join([
             r["case"], str(r["n_params"]), fmt_t(r["slsqp_s"]), str(r["slsqp_calls"]),
@@ -176,7 +184,8 @@ def write(rows, profiles, meta, out: Path):
             fmt_e(r["slsqp_err_exact"]), fmt_t(r["nlp_cold_s"]), fmt_t(r["nlp_warm_s"]), fmt_t(r["ipopt_warm_s"]),
             f"{r['nlp_e']:.10g}" + ("" if r["nlp_ok"] else " (failed)"), fmt_e(r["nlp_err_eval"]),
             fmt_e(r["nlp_err_exact"]), f"{r['ratio']:.2f}", r["target"], "yes" if r["met"] else "**no**",
-            r["note"]]) + " |")
+            fmt_t(r["nlp_resumed_s"]) + ("" if r["resumed"] else " (not resumed)"), fmt_e(r["resumed_err_eval"]),
+            f"{r['resumed_ratio']:.2f}", r["note"]]) + " |")
     md.append("")
     if profiles:
         md += ["## Where the warm time goes", "",
@@ -230,7 +239,41 @@ def main(argv=None):
     print(write(rows, profiles, meta, Path(a.out)).read_text())
 
 
-NOTES: list = []
+NOTES = [
+    "## Notes", "",
+    "- **A bound on the ratio.** A warm solve from a start runs the evaluator at the start (it chooses the "
+    "mechanism, i.e. the slip signs that fix the friction directions) and again at `theta*` (the check that "
+    "guards the optimum), unless `theta*` is the start itself (no free parameters: the start's evaluation is the "
+    "check). SLSQP costs its evaluator calls and nothing else. With IPOPT for free, the ratio is therefore at most "
+    "n / 2 for a baseline of n calls: 10x needs SLSQP to take 20 calls or more, plus 10 calls per evaluator-time "
+    "of IPOPT. On the small families IPOPT is 1 to 3 evaluator-times (5 to 25 ms, 0.5 to 0.9 ms per iteration "
+    "of IPOPT's own work: the function evaluations are about 2 % of it), so the target holds only where SLSQP "
+    "needs on the order of 50 calls or more (the frictional zigzag: 130). A family without parameters (the X) "
+    "costs one evaluator call plus IPOPT, always more than SLSQP's single call.",
+    "- **Never slower than SLSQP** fails where SLSQP takes 1 to 5 calls: the X, the lattices (SLSQP's finite "
+    "differences step off the admissible set, see the penalty and stop: it returns the start, or fails from a "
+    "non-uniform start, whereas the NLP solves them), and short paths.",
+    "- **Done here without changing any result** (checked: theta, e, status, notes and the check's e are "
+    "identical to the previous code on every case of this table and a symmetric 2x2 lattice): the check at "
+    "`theta*` reuses the start's evaluation when `theta*` is the start; the symmetry-breaking check rebuilds and "
+    "evaluates its candidate only when the candidate's e is lower (only then can it replace the symmetric "
+    "optimum); the topology check tries the identity of domain numbers before networkx's VF2 search.",
+    "- **Not done (they would change results or weaken a guard):** skipping the NLP for families without "
+    "parameters (the evaluator's e would replace the NLP's), other IPOPT passes or options (the L-BFGS pass "
+    "is there for the degenerate problems), dropping the check at `theta*` or the symmetry-breaking check "
+    "(which, on symmetric families, is up to half of the warm time: a second IPOPT solve). Memoising evaluations "
+    "or configurations per start would make this 'warm' row fast without helping a ranking or a sweep (they never "
+    "solve the same scene from the same start twice), so it is not done either.",
+    "- **The resumed row of x-half-x** (the sweep's path) is slower than its warm row: the symmetry-breaking "
+    "check's full NLP, from the resumed optimum pushed off the fixed points, runs into IPOPT's iteration cap in "
+    "its L-BFGS pass (measured: 1074 iterations, 0.71 s of 0.8 s) and then converges with the exact Hessian to a "
+    "higher e; from the family's start the same check takes about 30 iterations. A matter of IPOPT's path from "
+    "that push, not of repeated work.",
+    "- **The evaluator's own cost** on frictional layouts is mostly the slip-sign LPs (`sbopt.mechanisms`): "
+    "per LP about a third is HiGHS, the rest the Python around it (a `highspy.Highs` object per LP, the "
+    "violation checks). Making it cheaper speeds up both methods alike, so it leaves the ratio where it is or "
+    "lowers it.",
+]
 
 if __name__ == "__main__":
     main()

@@ -10,7 +10,8 @@ Prints a table and writes ``report.md`` and ``report.csv`` into ``--out``. Rows:
   from the optimum of a neighbouring scene (aspect ratio 1 % larger) -- the sweep use;
 - the baseline a user would write: ``scipy.optimize.minimize(method="SLSQP")`` over the
   family's parameters, objective the evaluator's ``e``, finite differences, a penalty
-  ``e = 1e3`` where the layout does not build, is not admissible or not realizable;
+  ``e = 1e3`` where the layout does not build, is not admissible or not realizable (on its own, with
+  harder families and a profile of the warm solve: ``benchmarks/nlp_vs_slsqp.py``);
 - the layout LP (``sbopt.layout.layout_search``) at several grid sizes, with and without
   member adding;
 - ``sbopt rank`` for one scene as a subprocess (start-up included), at small limits and
