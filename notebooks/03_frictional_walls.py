@@ -93,3 +93,33 @@ for model in ("x", "incomplete-x"):
 best = fit(data, "incomplete-x")
 assert abs(best.params["mu"][0] - 0.226) < 3 * best.params["mu"][1] + 1e-3
 plot_fit(data, best)
+
+# %% [markdown]
+# ## Beyond the paper's class: branched layouts
+#
+# The paper ranks layouts whose bands neither split nor merge. `rank(..., space="branched")` also
+# searches templates whose bands meet at interior junctions (`sbopt.families.branched`) and the layout
+# LP's polished grid mechanism. At $\tan\beta = 0.7$ the paper's space picks the X; the branched space
+# finds the middle X whose arms bend, with a half X on each confining wall (`x-half-x`), lower still
+# and without wall slip (`docs/frictional-optimum.md`). `optimum["space"]` says which space
+# "unique" refers to.
+
+# %%
+from sbopt.configuration import Configuration
+from sbopt.evaluate import evaluate
+from sbopt.plot import plot_configuration
+from sbopt.ranking import rank
+from sbopt.scene import Scene
+
+flat = Scene.from_aspect(0.7, mu, wall_friction=mu_w)
+paper = rank(flat, max_cells=2, max_reflections=1, progress=False)
+branched = rank(flat, max_cells=2, max_reflections=1, progress=False, space="branched", grid=0)
+for r in (paper, branched):
+    best = r.configurations[0]
+    print(f"{r.optimum['space']:9s} best: {best.family:20s} s = {best.stress_ratio:.6f} unique: {r.optimum['unique']}")
+best = branched.configurations[0]
+ev = evaluate(flat, Configuration.from_bands(flat.box, best.bands))  # the evaluator at the ranked bands
+assert abs(ev.stress_ratio - best.stress_ratio) < 1e-7 and ev.stress_ratio <= 1.6956  # issue 13's bound
+assert paper.configurations[0].family == "X" and abs(paper.configurations[0].stress_ratio
+                                                      - theory.x_stress_ratio(0.7, mu)) < 1e-8
+plot_configuration(Configuration.from_bands(flat.box, best.bands), flat, evaluation=ev, title=best.family)
