@@ -186,17 +186,37 @@ def test_rank_bad_limits_exit_2_with_one_line(argv, needle, capsys):
 
 
 def test_rank_that_cannot_fit_in_memory_is_refused_before_any_work(capsys):
-    """The estimate (search.generate.estimate_memory, a line through the measured peak RSS) against the
-    limit: 16 x 16 lattices on two processes need about 7.8 GiB (derivation: (16 * 256 - 80) MB * 2),
-    refused under a 4 GiB limit at once, with one line naming the limit."""
+    """The estimate (search.generate.estimate_memory, lines through the measured peak RSS) against the
+    limit: 16 x 16 lattices on two processes need about 1.8 GiB (derivation: min(16 * 256 - 80,
+    400 + 2 * 256) MB * 2 = 912 MB * 2), refused under a 1 GiB limit at once, with one line naming the
+    limit; 4 x 4 needs 176 MB a process (the first line: 16 * 16 - 80)."""
     import time
 
     from sbopt.search.generate import estimate_memory
 
-    assert estimate_memory(16, 2) == (16 * 256 - 80) * 2**20 * 2
+    assert estimate_memory(16, 2) == (400 + 2 * 256) * 2**20 * 2
+    assert estimate_memory(4, 1) == (16 * 16 - 80) * 2**20
     t0 = time.perf_counter()
     code = main(["rank", "--aspect", "0.6", "--mu", "0.2176", "--max-cells", "16", "--workers", "2",
-                 "--max-memory", "4G"])
+                 "--max-memory", "1G"])
     out, err = capsys.readouterr()
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
     assert "--max-memory" in err and "--max-cells" in err and time.perf_counter() - t0 < 5
+
+
+def test_the_solver_memory_budget_drops_solvers_and_changes_no_result(monkeypatch):
+    """With a memory budget of 0 bytes every process keeps only the solver in use (the others are
+    dropped and rebuilt from the on-disk cache when needed): the ranking is the same, number for number
+    (the SECOND METHOD: the same ranking with every solver kept)."""
+    import sbopt.search.run as run
+
+    sc = Scene.from_aspect(0.6, mu=0.2176)
+    run.clear_solvers()
+    kept = rank(sc, max_cells=2, max_reflections=1, progress=False, workers=1)
+    assert len(run.solvers()) > 1
+    run.clear_solvers()
+    monkeypatch.setattr(run, "SOLVER_MEMORY", 0)
+    lean = rank(sc, max_cells=2, max_reflections=1, progress=False, workers=1)
+    assert len(run.solvers()) == 1
+    assert strip_times(lean.to_dict()) == strip_times(kept.to_dict())
+    run.clear_solvers()

@@ -87,10 +87,13 @@ MAX_CELLS, MAX_REFLECTIONS = 16, max(PATH_COUNTS)
 
 def estimate_memory(max_cells: int, workers: int) -> float:
     """Bytes a ranking needs at these limits: ``workers`` processes of at most
-    ``16 max_cells^2 - 80`` MB each (at least 150 MB), the line through the peak RSS measured for the
-    largest process (docs/benchmarks/rank_limits.md: 177 MB at 4x4 / 3, 948 MB at 8x8 / 6, 2133 MB at
-    12x12 / 6; the line gives 176, 944 and 2224). The biggest lattices dominate it."""
-    per = max(150.0, 16.0 * int(max_cells) ** 2 - 80.0)
+    ``min(16 n^2 - 80, 400 + 2 n^2)`` MB each for ``n = max_cells`` (at least 150 MB). The first term is
+    the line through the peak RSS measured when every compiled solver was kept (177 MB at 4x4 / 3,
+    948 at 8x8 / 6, 2133 at 12x12 / 6); the second the solvers' memory budget
+    (:data:`sbopt.search.run.SOLVER_MEMORY`, 400 MB) plus the biggest lattice's NLP on top of it
+    (measured with the budget: 475 MB at 8x8 / 6, 662 MB at 12x12 / 6; the line gives 528 and 688)."""
+    n2 = int(max_cells) ** 2
+    per = max(150.0, min(16.0 * n2 - 80.0, 400.0 + 2.0 * n2))
     return per * 2**20 * max(1, int(workers))
 
 

@@ -27,6 +27,7 @@ every number of workers (only timings differ).
 
 from __future__ import annotations
 
+import gc
 import logging
 import math
 import os
@@ -66,6 +67,11 @@ SEARCH_ROUNDS = 2
 #: Compiled solvers kept per process (the most recently used families): a sweep reuses them from
 #: scene to scene, and memory stays bounded however many families a ranking has.
 MAX_SOLVERS = 128
+#: ... and fewer when the process's resident memory passes this many bytes: the oldest solvers are
+#: dropped first (a dropped one is rebuilt from the on-disk cache when its family comes again).
+#: Measured at 8x8 / 6 (two processes): 128 solvers, peak 890 MB per process; 8 solvers, 409 MB,
+#: the same time; the big lattices' NLPs are what fills it.
+SOLVER_MEMORY = 400 * 2**20
 
 _SOLVERS: dict[str, FamilySolver] = {}  # per process: one solver (compiled NLPs) per family, in LRU order
 
@@ -115,7 +121,21 @@ def _solver(family: Family) -> FamilySolver:
     _SOLVERS[family.name] = solver  # most recent last
     while len(_SOLVERS) > MAX_SOLVERS:
         del _SOLVERS[next(iter(_SOLVERS))]
+    if len(_SOLVERS) > 1 and resident_bytes() > SOLVER_MEMORY:
+        while len(_SOLVERS) > 1:
+            del _SOLVERS[next(iter(_SOLVERS))]
+        gc.collect()
     return solver
+
+
+def resident_bytes() -> int:
+    """This process's resident memory now (Linux ``/proc/self/statm``; 0 where it cannot be read, and
+    then only :data:`MAX_SOLVERS` bounds the solvers kept)."""
+    try:
+        with open("/proc/self/statm") as fh:
+            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):  # pragma: no cover - not Linux
+        return 0
 
 
 def _usable(res: OptimizationResult) -> bool:
