@@ -53,9 +53,14 @@ def rank(d: dict) -> str:
             for k, c in enumerate(d.get("configurations", []))]
     opt = d.get("optimum", {})
     counts = d.get("outcomes", {})
-    head = table([["outcome", d.get("outcome")], ["unique", opt.get("unique")], ["margin", opt.get("margin")]]
+    g = opt.get("global_check")
+    grid = ([[f"grid {g['grid']} layout s", g.get("polished_stress_ratio") or g.get("grid_stress_ratio")],
+             ["grid below best family", g.get("below_best")]] if g else [])
+    head = table([["outcome", d.get("outcome")], ["space searched", opt.get("space")],
+                  ["unique (in that space)", opt.get("unique")], ["margin", opt.get("margin")]] + grid
                  + [[f"families {k}", v] for k, v in counts.items()], ["quantity", "value"])
-    return head + "\n" + table(rows, ["rank", "class", "e", "s", "layout"])
+    note = f"\nnote: {opt['note']}" if opt.get("note") else ""
+    return head + "\n" + table(rows, ["rank", "class", "e", "s", "layout"]) + note
 
 
 def catalogue(d: dict) -> str:
