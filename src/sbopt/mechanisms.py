@@ -66,6 +66,75 @@ def _feasible(G, c, signs, bound, scale):
     return res[0][:m], -res[1]
 
 
+class _MarginLP:
+    """The margin LP of :func:`_feasible` for a growing prefix of sign choices, kept in one HiGHS model:
+    :meth:`push` adds the row of the next choice and solves, warm-started from the last basis (a row
+    more is a few dual simplex steps, not a solve from scratch); :meth:`pop` removes it. An answer
+    that is neither optimal nor infeasible, or an optimal point that violates its rows, is computed
+    again from scratch by :func:`_feasible` (the LP layer, with its own checks and fallback), so
+    the verdicts are those of :func:`_feasible`."""
+
+    def __init__(self, G, c, bound, scale):
+        import highspy as hp
+
+        from sbopt.lp import _silence_banner
+
+        _silence_banner()
+        self.hp, self.G, self.c, self.bound, self.scale = hp, G, c, bound, scale
+        m = G.shape[1]
+        h = hp.Highs()
+        h.setOptionValue("output_flag", False)
+        h.setOptionValue("log_to_console", False)
+        h.setOptionValue("presolve", "off")
+        inf = hp.kHighsInf
+        lower = np.append(np.full(m, -bound), -inf)
+        upper = np.append(np.full(m, bound), scale)
+        h.addVars(m + 1, lower, upper)
+        h.changeColCost(m, -1.0)
+        self.h, self.m, self.signs = h, m, []
+        # the LP layer's feasibility scale: max(1, |finite bounds|)
+        self.tol = DEFAULT.lp_feasibility * max(1.0, bound, scale, float(np.max(np.abs(c), initial=0.0)))
+
+    def push(self, s: int):
+        """Add the row of sign ``s`` for the next hyperplane and return ``(t, margin)`` or None."""
+        k, m, hp = len(self.signs), self.m, self.hp
+        g, ck = self.G[k], self.c[k]
+        if s == 0:
+            idx, val, lo, hi = np.arange(m, dtype=np.int32), np.asarray(g, float), -ck, -ck
+        else:
+            idx = np.arange(m + 1, dtype=np.int32)
+            val, lo, hi = np.append(-s * np.asarray(g, float), 1.0), -hp.kHighsInf, s * ck
+        self.h.addRow(lo, hi, len(idx), idx, val)
+        self.signs.append(s)
+        self.h.run()
+        st = self.h.getModelStatus()
+        if st == hp.HighsModelStatus.kInfeasible:
+            return None
+        if st == hp.HighsModelStatus.kOptimal:
+            x = np.array(self.h.getSolution().col_value, float)
+            t, margin = x[:m], x[m]
+            if self._holds(t, margin):
+                return t, margin
+        return _feasible(self.G[: k + 1], self.c[: k + 1], self.signs, self.bound, self.scale)
+
+    def _holds(self, t, margin) -> bool:
+        k = len(self.signs)
+        if not (np.all(np.isfinite(t)) and np.isfinite(margin)):
+            return False
+        r = self.c[:k] + self.G[:k] @ t
+        sg = np.asarray(self.signs, float)
+        eq = sg == 0
+        ok_eq = np.all(np.abs(r[eq]) <= self.tol)
+        ok_in = np.all(sg[~eq] * r[~eq] - margin >= -self.tol)
+        return bool(ok_eq and ok_in and margin <= self.scale + self.tol
+                    and np.all(np.abs(t) <= self.bound + self.tol))
+
+    def pop(self) -> None:
+        k = len(self.signs) - 1
+        self.h.deleteRows(1, np.array([k], dtype=np.int32))
+        self.signs.pop()
+
+
 def _central(G, c, signs, margin, bound):
     """The point of least |t|_1 in the face, with the strict slips at least ``margin``."""
     m = G.shape[1]
@@ -155,6 +224,7 @@ def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096,
     scale = max(zero_tol * 1e9, np.max(np.abs(c)), TINY)
     bound = 1e3 * scale
     out: list[np.ndarray] = []
+    margin_lp = _MarginLP(G, c, bound, scale)
 
     def dfs(prefix: list[int], r) -> None:
         # ``r`` is the margin LP of ``prefix``, solved by the caller when it checked the prefix
@@ -167,13 +237,16 @@ def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096,
             return
         for s in allowed[k]:
             trial = prefix + [s]
-            rt = _feasible(G[: k + 1], c[: k + 1], trial, bound, scale)
-            if rt is None:
-                continue
-            strict = any(x != 0 for x in trial)
-            if strict and rt[1] <= zero_tol:
-                continue
-            dfs(trial, rt)
+            rt = margin_lp.push(s)  # the margin LP of ``trial`` (as _feasible would solve it)
+            try:
+                if rt is None:
+                    continue
+                strict = any(x != 0 for x in trial)
+                if strict and rt[1] <= zero_tol:
+                    continue
+                dfs(trial, rt)
+            finally:
+                margin_lp.pop()
 
     dfs([], None)
     if len(out) >= max_patterns:
