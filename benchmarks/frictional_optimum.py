@@ -98,17 +98,6 @@ def main(n: int = 16) -> None:
     print(f"\n{len(rows)} aspect ratios, {total:.0f} s in all")
 
 
-if __name__ == "__main__":
-    if "--figure-only" in sys.argv:  # redraw from the CSV of the last run
-        with open(ROOT / "docs" / "figures" / "frictional-optimum.csv") as fh:
-            rows = [{k: (float(v) if v and (k.endswith("_s") or k in ("aspect", "beta_deg")) else v) for k, v in r.items()}
-                    for r in csv.DictReader(fh)]
-        figure(rows, frictional_curves(MU, MU_W, (0.3, 3.0), 60)).savefig(
-            ROOT / "docs" / "figures" / "frictional-optimum.png", dpi=120)
-    else:
-        main()
-
-
 def crossing(competitor, lo: float, hi: float, steps: int = 8) -> float:
     """The aspect ratio in [lo, hi] where ``competitor(scene)`` (its best s) meets the X (closed form),
     by bisection on the sign of s_competitor - s_X - 1e-7 (the X wins where it is positive)."""
@@ -145,3 +134,53 @@ def grid_best(nodes: int = 11):
         oc, _ = grid_outcome(scene, nodes)
         return oc.result.stress_ratio if oc.verdict == "solved" else np.inf
     return best
+
+
+def gaps(out_path) -> None:
+    """The numbers of docs/frictional-optimum.md's "where the X is unique" beyond the table: x-half-x's
+    best of four starts against the X near the lower end, the grid layout against the X near the upper
+    end, and the idle lenses' slip at 1.25. Written to ``out_path``."""
+    from sbopt import theory
+    from sbopt.evaluate import evaluate
+    from sbopt.families.branched import branched_family
+    from sbopt.nlp import FamilySolver
+
+    fam = branched_family("x-half-x")
+    solver = FamilySolver(fam)
+    lines = ["# x-half-x (best of 4 starts: theta0 and 3 retry_theta draws, seeds 1-3) minus the X's closed form"]
+    for t in (1.02, 1.10, 1.15, 1.20, 1.22, 1.25, 1.27):
+        sc = Scene.from_aspect(t, MU, wall_friction=MU_W)
+        best, idle = np.inf, None
+        for seed in range(4):
+            th = fam.retry_theta(np.random.default_rng(seed)) if seed else None
+            try:
+                r = solver.solve(sc, theta0=th)
+            except RuntimeError:
+                continue
+            if r.success and r.check is not None and r.check.realizable and r.check.stress_ratio < best:
+                best = r.check.stress_ratio
+                ev = evaluate(sc, fam.configuration(r.theta, sc.box))
+                slip = np.abs(ev.segment_slip)
+                idle = float(slip.min() / slip.max())
+        lines.append(f"tan(beta) = {t:.2f}: s - s_X = {best - float(theory.x_stress_ratio(t, MU)):.3e}; "
+                     f"smallest/largest segment slip = {idle:.2e}")
+    lines.append("# the polished 11 x 11 grid layout minus the X's closed form")
+    g = grid_best(11)
+    for t in (1.92, 2.00, 2.05, 2.10):
+        sc = Scene.from_aspect(t, MU, wall_friction=MU_W)
+        lines.append(f"tan(beta) = {t:.2f}: s - s_X = {g(sc) - float(theory.x_stress_ratio(t, MU)):.3e}")
+    Path(out_path).write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    if "--gaps" in sys.argv:
+        gaps(ROOT / "docs" / "figures" / "frictional-optimum-gaps.txt")
+    elif "--figure-only" in sys.argv:  # redraw from the CSV of the last run
+        with open(ROOT / "docs" / "figures" / "frictional-optimum.csv") as fh:
+            rows = [{k: (float(v) if v and (k.endswith("_s") or k in ("aspect", "beta_deg")) else v) for k, v in r.items()}
+                    for r in csv.DictReader(fh)]
+        figure(rows, frictional_curves(MU, MU_W, (0.3, 3.0), 60)).savefig(
+            ROOT / "docs" / "figures" / "frictional-optimum.png", dpi=120)
+    else:
+        main()

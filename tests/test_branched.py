@@ -224,3 +224,28 @@ def test_a_ranking_won_by_the_grid_layout_is_drawn_from_its_bands(tmp_path, caps
     code, out, err = cli_run(capsys, "plot", str(path), "--out", str(tmp_path))
     assert code == 0, err
     assert json.loads(out)["figures"]
+
+
+def test_a_grid_layout_that_reproduces_a_family_is_its_alias_and_keeps_it_unique():
+    """At tan(beta) = 0.7 the polished 11 x 11 grid layout reproduces x-half-x's optimum (39 domains with
+    slivers against 10; the EVALUATOR's s agree within the class tolerance): it is the family's alias,
+    and the optimum stays unique."""
+    from sbopt.families import x_pattern
+
+    sc = frictional(0.7)
+    r = rank(sc, families=[x_pattern(), branched_family("x-half-x")], progress=False, space="branched", grid=11)
+    best = r.configurations[0]
+    assert best.family == "branched x-half-x" and r.optimum["unique"]
+    assert "layout-lp 11x11" in best.aliases
+    assert r.optimum["global_check"]["below_best"] is False
+
+
+def test_an_undecided_global_check_says_so():
+    """A grid mechanism the evaluator cannot check leaves the check undecided (None) with its reason,
+    never a silent False."""
+    from sbopt.search.grid import global_check
+    from sbopt.search.run import Outcome
+
+    oc = Outcome("layout-lp 41x41", "solver_failed", "lp=1.69; the 41 x 41 grid mechanism was not converted (x)")
+    g = global_check(oc, 1.71, 1e-7, 1e-10)
+    assert g["below_best"] is None and g["lp_stress_ratio"] == 1.69 and "not converted" in g["reason"]

@@ -189,7 +189,10 @@ def sweep(base: Scene, aspects: Sequence[float], mus: Sequence[float] | None = N
                     bar.update()
     if bar:
         bar.close()
-    settings = {"max_cells": max_cells, "max_reflections": max_reflections, "space": space, "grid": grid,
+    from sbopt.search.grid import DEFAULT_GRID
+
+    effective = (DEFAULT_GRID if space == "branched" else 0) if grid is None else grid
+    settings = {"max_cells": max_cells, "max_reflections": max_reflections, "space": space, "grid": effective,
                 "base": base.to_dict(),
                 "engine": "dask" if scheduler else ("serial" if workers == 1 else "processes")}
     return Catalogue(tuple(Ranking.from_dict(r) for r in results), settings)

@@ -274,6 +274,30 @@ def _dedupe(solved, rtol: float = RTOL, atol: float = ATOL):
     return [fr for fr, _ in entries], [al for _, al in entries]
 
 
+def _fold_grid(solved, aliases, rtol: float, atol: float):
+    """A grid layout whose e equals a family's within the class tolerance is that family's alias: it is
+    a discretised copy of the same mechanism (measured at tan(beta) = 0.7, mu = 0.226, mu_w = 0.12: the
+    polished 11 x 11 layout has 39 domains, slivers of area 1.7e-8 and near-duplicate nodes, and
+    reproduces x-half-x's 10-domain optimum to 3.4e-9), a confirmation of the family's optimum, not a
+    second one."""
+    keep, keep_aliases = [], []
+    grid = [(fr, al) for fr, al in zip(solved, aliases) if fr[0].kind == "layout-lp"]
+    for fr, al in zip(solved, aliases):
+        if fr[0].kind != "layout-lp":
+            keep.append(fr)
+            keep_aliases.append(list(al))
+    for fr, al in grid:
+        e = fr[1].dissipation
+        j = next((j for j, (_, res) in enumerate(keep) if abs(res.dissipation - e) <= atol + rtol * abs(e)), None)
+        if j is None:
+            keep.append(fr)
+            keep_aliases.append(list(al))
+        else:
+            keep_aliases[j] += [fr[0].name] + list(al)
+    order = sorted(range(len(keep)), key=lambda i: (keep[i][1].dissipation, keep[i][0].name))
+    return [keep[i] for i in order], [keep_aliases[i] for i in order]
+
+
 def _nlp_summary(fam: Family, res: OptimizationResult, base_e: dict, rtol: float, atol: float) -> dict:
     out = {"variables": res.n_vars, "constraints": res.n_cons, "iterations": res.iterations, "time_s": res.time_s,
            "status": res.status}
@@ -353,6 +377,7 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
     solved = sorted(solved, key=lambda fr: (fr[1].dissipation, fr[0].name))
     best_family = min((r.stress_ratio for f, r in solved if f.kind != "layout-lp"), default=None)
     solved, aliases = _dedupe(solved, rtol, atol)
+    solved, aliases = _fold_grid(solved, aliases, rtol, atol)
     alias_names = {a for al in aliases for a in al}
     if grid_oc is not None and space == "branched":
         outs = list(outs) + [grid_oc]
@@ -385,11 +410,15 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
     if grid_oc is not None:
         check = global_check(grid_oc, best_family, rtol, atol)
         optimum["global_check"] = check
+        if check["below_best"] is None:
+            optimum["note"] = ((optimum.get("note", "") + " ") if optimum.get("note") else "") + (
+                f"the global check on the {check['grid']} grid is undecided: {check.get('reason', '')}")
         if check["below_best"]:
             optimum["note"] = ((optimum.get("note", "") + " ") if optimum.get("note") else "") + (
                 f"the {check['grid']} grid layout is below the best family: "
                 + ("it is the optimum of this space" if space == "branched" else
-                   "the paper-class optimum is not the global one (rank with space='branched')"))
+                   "the paper-class optimum is not the global one (rank in the branched space: "
+                   "--space branched, or space='branched')"))
     limits = {"max_cells": max_cells, "max_reflections": max_reflections, "rtol": rtol, "atol": atol,
               "families": len(fams), "retries": retries, "seed": seed, "space": space, "grid": grid}
     return Ranking(scene, confs, classes, optimum, limits, outcomes)

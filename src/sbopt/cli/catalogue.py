@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from sbopt.cli.rank import grid_nodes
 from sbopt.cli.validate import family_limits, input_file, integer, output_dir, progress_enabled, write_figure
 from sbopt.errors import InputError
 
@@ -26,7 +27,7 @@ def add_parser(sub):
                    help="reflecting paths with up to K reflections in every ranking (default 2)")
     c.add_argument("--space", choices=("paper", "branched"), default="paper",
                    help="the layouts searched at each point (see 'sbopt rank --space'; default paper)")
-    c.add_argument("--grid", type=integer("--grid", low=0, high=41), default=None,
+    c.add_argument("--grid", type=grid_nodes, default=None,
                    help="grid nodes per side of the layout-LP candidate (see 'sbopt rank --grid')")
     c.add_argument("--workers", type=integer("--workers", low=1), default=None,
                    help="local processes, >= 1 (default: all cores; 1: serial)")

@@ -6,7 +6,6 @@ All of the rank command lives here (its flags and its run), so that it can grow 
 from __future__ import annotations
 
 from sbopt.cli.validate import family_limits, integer, number, progress_enabled
-from sbopt.errors import InputError
 
 __all__ = ["add_parser", "run", "scene_from_args"]
 
@@ -25,7 +24,7 @@ def add_parser(sub):
     r.add_argument("--space", choices=("paper", "branched"), default="paper",
                    help="the layouts searched: the paper's class (default), or also the branched templates and "
                         "the layout LP's polished grid mechanism (docs/frictional-optimum.md)")
-    r.add_argument("--grid", type=integer("--grid", low=0, high=41), default=None,
+    r.add_argument("--grid", type=grid_nodes, default=None,
                    help="grid nodes per side of the layout-LP candidate, 0 or 2..41 (default 11 with --space "
                         "branched, 0 = none with --space paper; there it is a global check only)")
     r.add_argument("--top", type=integer("--top", low=1), default=None, help="print only the best N configurations")
@@ -38,6 +37,21 @@ def add_parser(sub):
     r.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     r.set_defaults(func=run)
     return r
+
+
+def grid_nodes(text: str) -> int:
+    """``--grid``: 0 (none) or 2..41 grid nodes per side (the message is the library's, with the flag)."""
+    from sbopt.search.grid import MAX_GRID
+
+    try:
+        n = int(text)
+    except ValueError:
+        n = None
+    if n is None or not (n == 0 or 2 <= n <= MAX_GRID):
+        import argparse
+
+        raise argparse.ArgumentTypeError(f"--grid must be 0 (none) or an integer in 2..{MAX_GRID}, got {text!r}")
+    return n
 
 
 def scene_from_args(args):
@@ -53,11 +67,17 @@ def run(args) -> dict:
     from sbopt.search.run import default_workers
 
     family_limits(args.max_cells, args.max_reflections)
-    if args.grid == 1:
-        raise InputError("--grid must be 0 (none) or in 2..41, got 1")
     workers = default_workers() if args.workers is None else args.workers
-    check_memory(estimate_memory(args.max_cells, workers), f"rank --max-cells {args.max_cells} with {workers} "
-                 "process(es)", "lower --max-cells or --workers")
+    grid = (11 if args.space == "branched" else 0) if args.grid is None else args.grid
+    need = estimate_memory(args.max_cells, workers)
+    what = f"rank --max-cells {args.max_cells} with {workers} process(es)"
+    if grid:
+        from sbopt.cli.layout import estimate_memory as layout_memory
+
+        # the grid candidate's LP runs in this process, on top of its share
+        need += layout_memory((grid, grid), full=False)
+        what += f" and the {grid} x {grid} grid layout"
+    check_memory(need, what, "lower --max-cells, --workers or --grid")
     if args.no_cache:
         from sbopt.nlp import cache
 

@@ -52,7 +52,7 @@ MAX_GRID = 41
 def check_grid(nodes) -> int:
     """``nodes`` (0: no grid candidate) if it is an integer in [0, MAX_GRID] other than 1, else InputError."""
     if isinstance(nodes, bool) or not isinstance(nodes, (int, np.integer)) or not (nodes == 0 or 2 <= nodes <= MAX_GRID):
-        raise InputError(f"grid must be 0 (none) or an integer in [2, {MAX_GRID}], got {nodes!r}")
+        raise InputError(f"grid must be 0 (none) or an integer in 2..{MAX_GRID}, got {nodes!r}")
     return int(nodes)
 
 
@@ -86,12 +86,15 @@ def grid_outcome(scene: Scene, nodes: int):
         cfg = fam.configuration(fam.theta0, scene.box)
         ev = evaluate(scene, cfg)
     except (ConfigurationError, RuntimeError) as exc:
-        return Outcome(name, "solver_failed", f"the grid mechanism is no layout the evaluator can check: {exc}",
-                       "evaluation failed", 1, time.perf_counter() - t0), None
+        # the LP solved; its mechanism could not be made a layout the evaluator checks (or the evaluator
+        # could not decide it): the check is undecided, and says why
+        return Outcome(name, "solver_failed", f"lp={lp.stress_ratio:.12g}; the {nodes} x {nodes} grid mechanism was "
+                       f"not converted into a checkable layout ({exc})", "conversion or evaluation failed", 1,
+                       time.perf_counter() - t0), None
     why = topology_verdict(fam)
     if why or not ev.realizable:
-        return Outcome(name, "not_realizable", why or "the evaluator finds the grid mechanism not realizable",
-                       time_s=time.perf_counter() - t0), fam
+        return Outcome(name, "not_realizable", f"lp={lp.stress_ratio:.12g}; " + (
+            why or "the evaluator finds the grid mechanism not realizable"), time_s=time.perf_counter() - t0), fam
     info = f"lp={lp.stress_ratio:.12g}; grid={ev.stress_ratio:.12g}"
     best = _evaluated(fam, fam.theta0, cfg, ev, t0, f"the LP's mechanism on the {nodes} x {nodes} grid, unpolished")
     try:
@@ -113,16 +116,28 @@ def grid_outcome(scene: Scene, nodes: int):
 
 
 def global_check(outcome: Outcome, best_stress_ratio: float | None, rtol: float, atol: float) -> dict:
-    """``{"grid", "lp_stress_ratio", "grid_stress_ratio", "polished_stress_ratio", "below_best"}`` of the
-    grid candidate's outcome against the best family's stress ratio (None: no family was realizable)."""
+    """``{"grid", "verdict", "lp_stress_ratio", "grid_stress_ratio", "polished_stress_ratio", "below_best"}``
+    of the grid candidate's outcome against the best family's stress ratio (None: no family was
+    realizable).
+
+    ``lp_stress_ratio`` is the LP's optimum over the grid's mechanisms, computed with the LP's own
+    relaxed force balance: a number to compare grids with, neither attainable nor a bound on the
+    realizable layouts (at tan(beta) = 0.5 it is 1.780 where the best realizable layout has 1.832).
+    ``grid_stress_ratio`` is the evaluator's at the converted grid layout, ``polished_stress_ratio`` the
+    evaluator's after the polish (None when the polish did not improve it). ``below_best`` is None
+    (undecided) when the grid layout could not be checked; then ``reason`` says why."""
     nodes = outcome.family.split()[-1]
-    out = {"grid": nodes, "lp_stress_ratio": None, "grid_stress_ratio": None, "polished_stress_ratio": None,
-           "below_best": False, "verdict": outcome.verdict}
+    out = {"grid": nodes, "verdict": outcome.verdict, "lp_stress_ratio": None, "grid_stress_ratio": None,
+           "polished_stress_ratio": None, "below_best": None}
+    parts = [p for p in outcome.reason.split("; ")]
+    if parts and parts[0].startswith("lp="):
+        out["lp_stress_ratio"] = float(parts[0][3:])
     if outcome.verdict != "solved":
-        out["reason"] = outcome.reason
+        out["reason"] = "; ".join(p for p in parts if not p.startswith("lp=")) or outcome.reason
+        if outcome.verdict == "not_realizable":
+            out["below_best"] = False  # decided: the grid layout is no realizable competitor
         return out
-    parts = dict(p.split("=") for p in outcome.reason.split("; "))
-    out["lp_stress_ratio"], out["grid_stress_ratio"] = float(parts["lp"]), float(parts["grid"])
+    out["grid_stress_ratio"] = float(dict(p.split("=") for p in parts if "=" in p)["grid"])
     s = float(outcome.result.stress_ratio)
     out["polished_stress_ratio"] = s if outcome.result.status == "polished grid layout" else None
     if best_stress_ratio is None:
