@@ -67,13 +67,15 @@ SEARCH_ROUNDS = 2
 #: Compiled solvers kept per process (the most recently used families): a sweep reuses them from
 #: scene to scene, and memory stays bounded however many families a ranking has.
 MAX_SOLVERS = 128
-#: ... and fewer when the process's resident memory passes this many bytes: the oldest solvers are
-#: dropped first (a dropped one is rebuilt from the on-disk cache when its family comes again).
+#: ... and fewer when the process's resident memory has grown by more than this many bytes since its
+#: first kept solver (a notebook or a test session that holds much else keeps its own share): then the
+#: kept solvers are dropped (a dropped one is rebuilt from the on-disk cache when its family comes again).
 #: Measured at 8x8 / 6 (two processes): 128 solvers, peak 890 MB per process; 8 solvers, 409 MB,
 #: the same time; the big lattices' NLPs are what fills it.
 SOLVER_MEMORY = 400 * 2**20
 
 _SOLVERS: dict[str, FamilySolver] = {}  # per process: one solver (compiled NLPs) per family, in LRU order
+_BASELINE: list[int] = []  # this process's resident memory when its first solver was kept
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,10 +112,13 @@ def clear_solvers(replace: dict[str, FamilySolver] | None = None) -> None:
     """Forget this process's compiled solvers (as a new process would start), or put ``replace`` in
     their place (a test's own solvers)."""
     _SOLVERS.clear()
+    _BASELINE.clear()
     _SOLVERS.update(replace or {})
 
 
 def _solver(family: Family) -> FamilySolver:
+    if not _SOLVERS and not _BASELINE:
+        _BASELINE.append(resident_bytes())
     solver = _SOLVERS.pop(family.name, None)
     if solver is None:
         # the search drops unsuccessful NLP results unread: no evaluator run at their theta*
@@ -121,7 +126,7 @@ def _solver(family: Family) -> FamilySolver:
     _SOLVERS[family.name] = solver  # most recent last
     while len(_SOLVERS) > MAX_SOLVERS:
         del _SOLVERS[next(iter(_SOLVERS))]
-    if len(_SOLVERS) > 1 and resident_bytes() > SOLVER_MEMORY:
+    if len(_SOLVERS) > 1 and resident_bytes() - (_BASELINE[0] if _BASELINE else 0) > SOLVER_MEMORY:
         while len(_SOLVERS) > 1:
             del _SOLVERS[next(iter(_SOLVERS))]
         gc.collect()
