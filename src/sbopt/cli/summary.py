@@ -48,8 +48,13 @@ def evaluate(d: dict) -> str:
     return head + "\n" + table(segs, ["segment", "angle_deg", "length", "slip", "normal_force"])
 
 
+def _short(text: str, n: int) -> str:
+    """``text`` cut to ``n`` characters, with an ellipsis when cut."""
+    return text if len(text) <= n else text[: n - 3] + "..."
+
+
 def rank(d: dict) -> str:
-    rows = [[k, c["class"], c["dissipation"], c["stress_ratio"], c["label"][:60]]
+    rows = [[k, c["class"], c["dissipation"], c["stress_ratio"], _short(c["label"], 60)]
             for k, c in enumerate(d.get("configurations", []))]
     opt = d.get("optimum", {})
     counts = d.get("outcomes", {})

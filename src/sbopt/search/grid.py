@@ -107,7 +107,8 @@ def grid_outcome(scene: Scene, nodes: int):
             best = _evaluated(fam, res.theta, res.configuration, chk, t0,
                               f"the LP's mechanism on the {nodes} x {nodes} grid, polished by the NLP "
                               f"(IPOPT: {res.status}); the evaluator's values at the polished vertices")
-            best = replace(best, status="polished grid layout", iterations=res.iterations)
+            best = replace(best, status=f"polished grid layout (IPOPT: {res.status})", iterations=res.iterations,
+                           n_vars=res.n_vars, n_cons=res.n_cons)
         else:
             log.info("%s: the polish did not improve the grid layout (%s)", name, res.status)
     except (RuntimeError, ConfigurationError) as exc:
@@ -139,7 +140,7 @@ def global_check(outcome: Outcome, best_stress_ratio: float | None, rtol: float,
         return out
     out["grid_stress_ratio"] = float(dict(p.split("=") for p in parts if "=" in p)["grid"])
     s = float(outcome.result.stress_ratio)
-    out["polished_stress_ratio"] = s if outcome.result.status == "polished grid layout" else None
+    out["polished_stress_ratio"] = s if outcome.result.status.startswith("polished grid layout") else None
     if best_stress_ratio is None:
         out["below_best"] = True
     else:
