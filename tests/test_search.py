@@ -205,17 +205,19 @@ def test_rank_that_cannot_fit_in_memory_is_refused_before_any_work(capsys):
 
 
 def test_the_solver_memory_budget_drops_solvers_and_changes_no_result(monkeypatch):
-    """With a memory budget of 0 bytes every process keeps only the solver in use (the others are
-    dropped and rebuilt from the on-disk cache when needed): the ranking is the same, number for number
-    (the SECOND METHOD: the same ranking with every solver kept)."""
+    """With a budget that is always exceeded (negative: resident memory may even shrink in a long test
+    session) every process keeps only the solver in use (the others are dropped and rebuilt from the
+    on-disk cache when needed): the ranking is the same, number for number (the SECOND METHOD: the same
+    ranking with every solver kept, under a budget never reached)."""
     import sbopt.search.run as run
 
     sc = Scene.from_aspect(0.6, mu=0.2176)
     run.clear_solvers()
+    monkeypatch.setattr(run, "SOLVER_MEMORY", 2**62)
     kept = rank(sc, max_cells=2, max_reflections=1, progress=False, workers=1)
     assert len(run.solvers()) > 1
     run.clear_solvers()
-    monkeypatch.setattr(run, "SOLVER_MEMORY", 0)
+    monkeypatch.setattr(run, "SOLVER_MEMORY", -2**62)
     lean = rank(sc, max_cells=2, max_reflections=1, progress=False, workers=1)
     assert len(run.solvers()) == 1
     assert strip_times(lean.to_dict()) == strip_times(kept.to_dict())
