@@ -5,6 +5,9 @@ import tempfile
 # the compiled-NLP cache of a test run lives in a folder of its own (cold at every run, nothing
 # written to the user's cache)
 os.environ["SBOPT_CACHE_DIR"] = tempfile.mkdtemp(prefix="sbopt-test-cache-")
+# ... and no test reads another's family outcomes (a test that patches the solver must solve);
+# tests/test_cache.py turns them on where it tests them
+os.environ["SBOPT_NO_RESULT_CACHE"] = "1"
 
 import matplotlib
 

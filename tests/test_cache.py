@@ -15,8 +15,6 @@ from sbopt.scene import Scene
 from sbopt.search import run
 
 
-
-
 @pytest.fixture
 def counted_builds(tmp_path, monkeypatch):
     monkeypatch.setenv("SBOPT_CACHE_DIR", str(tmp_path))
@@ -33,6 +31,7 @@ def counted_builds(tmp_path, monkeypatch):
 
 
 def test_a_second_ranking_rebuilds_nothing_and_agrees(counted_builds, monkeypatch):
+    monkeypatch.setenv("SBOPT_NO_RESULT_CACHE", "1")  # the compiled NLPs alone
     sc = Scene.from_aspect(0.8, mu=0.25, wall_friction=0.1)
     run.clear_solvers()
     first = rank(sc, max_cells=2, max_reflections=2, progress=False).to_dict()
@@ -74,3 +73,45 @@ def test_disabled_cache_writes_nothing(tmp_path, monkeypatch):
     monkeypatch.setitem(cache._STATE, "enabled", False)
     cache.store("k", b"x")
     assert cache.load("k") is None and not any(tmp_path.iterdir())
+
+
+def test_a_second_ranking_reads_every_outcome_and_solves_nothing(tmp_path, monkeypatch):
+    """The outcome cache: the second run calls neither the NLP nor the screens, and its ranking is the
+    first's (timings apart); SECOND METHOD: a run with the cache off gives the same ranking."""
+    monkeypatch.setenv("SBOPT_CACHE_DIR", str(tmp_path))
+    monkeypatch.delenv("SBOPT_NO_RESULT_CACHE", raising=False)
+    monkeypatch.setitem(cache._STATE, "enabled", None)
+    sc = Scene.from_aspect(0.7, mu=0.2176)
+    run.clear_solvers()
+    first = rank(sc, max_cells=2, max_reflections=2, progress=False)
+    decided = []
+    orig = run._decide
+    monkeypatch.setattr(run, "_decide", lambda *a, **k: decided.append(a[0].name) or orig(*a, **k))
+    run.clear_solvers()
+    second = rank(sc, max_cells=2, max_reflections=2, progress=False)
+    assert decided == []  # every outcome read back
+    assert strip_times(first.to_dict()) == strip_times(second.to_dict())
+    other = rank(sc, max_cells=2, max_reflections=2, progress=False, seed=1)  # another seed: another key
+    assert len(decided) == first.limits["families"]
+    assert strip_times(other.to_dict())["configurations"] == strip_times(first.to_dict())["configurations"]
+    monkeypatch.setenv("SBOPT_NO_RESULT_CACHE", "1")
+    decided.clear()
+    cold = rank(sc, max_cells=2, max_reflections=2, progress=False)
+    assert len(decided) == first.limits["families"]
+    assert strip_times(cold.to_dict()) == strip_times(first.to_dict())
+
+
+def test_a_damaged_outcome_entry_is_solved_again(tmp_path, monkeypatch):
+    monkeypatch.setenv("SBOPT_CACHE_DIR", str(tmp_path))
+    monkeypatch.delenv("SBOPT_NO_RESULT_CACHE", raising=False)
+    monkeypatch.setitem(cache._STATE, "enabled", None)
+    from sbopt.families.basic import x_pattern as x_family
+
+    sc = Scene.from_aspect(1.0, mu=0.2176)
+    good = run.decide(x_family(), sc)
+    for p in cache.directory().iterdir():
+        p.write_bytes(b"not a pickle")
+    again = run.decide(x_family(), sc)
+    assert not again.cached and again.verdict == good.verdict
+    assert again.result.dissipation == pytest.approx(good.result.dissipation, rel=1e-12)
+    assert run.decide(x_family(), sc).cached  # rewritten whole

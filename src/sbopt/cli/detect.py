@@ -22,15 +22,14 @@ from pathlib import Path
 
 import numpy as np
 
-from sbopt.cli.validate import number
-from sbopt.detection.detect import DetectionResult, detect, detect_samples
-from sbopt.detection.dumps import iter_lammps_frames, iter_table_frames, sniff_format
-from sbopt.detection.fields import FieldError, VelocityField, is_grid_npz, load_field_npz
-from sbopt.detection.particles import ParticleError, Particles, read_particles_csv, read_particles_npz
-from sbopt.detection.stream import detect_frames, detect_runs
-from sbopt.cli.validate import add_figure_args, input_file, output_dir
-from sbopt.detection.correlation import DetectionError
+from typing import TYPE_CHECKING
+
+from sbopt.cli.validate import add_figure_args, input_file, number, output_dir
 from sbopt.errors import InputError
+
+if TYPE_CHECKING:  # the detection modules (scipy) are imported where used: ``sbopt rank`` starts without them
+    from sbopt.detection.detect import DetectionResult
+    from sbopt.detection.fields import VelocityField
 
 __all__ = ["add_parser", "run", "analyse", "load_input", "parse_snapshots", "parse_types", "write_figures"]
 
@@ -102,6 +101,8 @@ def parse_snapshots(text: str | None):
 
 
 def _format(path: Path, fmt: str) -> str:
+    from sbopt.detection.dumps import sniff_format
+
     if fmt != "auto":
         return fmt
     suf = path.suffix.lower()
@@ -122,6 +123,9 @@ def _check_file(path) -> Path:
 
 def load_input(path, fmt: str = "auto", types=None):
     """A :class:`VelocityField` (gridded ``.npz``) or :class:`Particles` from a file (all frames in memory)."""
+    from sbopt.detection.fields import is_grid_npz, load_field_npz
+    from sbopt.detection.particles import Particles, read_particles_csv, read_particles_npz
+
     path = _check_file(path)
     fmt = _format(path, fmt)
     if fmt == "npz":
@@ -143,6 +147,8 @@ def load_input(path, fmt: str = "auto", types=None):
 
 def stream_input(path, fmt: str, types=None):
     """Frames of a DEM text file, one at a time (``fmt``: ``lammps`` or ``table``)."""
+    from sbopt.detection.dumps import iter_lammps_frames, iter_table_frames
+
     if fmt == "lammps":
         return iter_lammps_frames(path, types)
     return iter_table_frames(path, types)
@@ -150,6 +156,8 @@ def stream_input(path, fmt: str, types=None):
 
 def _select(frames, sel):
     """The frames of an iterator picked by a slice or index list (``--snapshots``), lazily for a slice."""
+    from sbopt.detection.particles import ParticleError
+
     if isinstance(sel, slice):
         if sel.step is not None and sel.step < 0 or (sel.start or 0) < 0 or (sel.stop or 0) < 0:
             frames = list(frames)
@@ -168,6 +176,8 @@ def _select(frames, sel):
 
 
 def _grid_fields(field: VelocityField, args) -> VelocityField:
+    from sbopt.detection.fields import FieldError
+
     sel = parse_snapshots(getattr(args, "snapshots", None))
     try:
         return field.snapshots(sel)
@@ -177,6 +187,8 @@ def _grid_fields(field: VelocityField, args) -> VelocityField:
 
 def _frames(path: Path, args):
     """The selected frames of one particle file (streamed for DEM text files)."""
+    from sbopt.detection.fields import VelocityField
+
     fmt = _format(path, getattr(args, "format", "auto"))
     types = parse_types(getattr(args, "types", None))
     if fmt in ("lammps", "table"):
@@ -193,6 +205,8 @@ def _frames(path: Path, args):
 
 
 def _empty_guard(frames):
+    from sbopt.detection.particles import ParticleError
+
     n = 0
     for f in frames:
         n += 1
@@ -209,6 +223,10 @@ def _common(args) -> dict:
 
 def analyse(args) -> tuple[DetectionResult, VelocityField | None]:
     """Run the detection for parsed ``args``: the result, and a field for the figures (gridded input)."""
+    from sbopt.detection.detect import detect, detect_samples
+    from sbopt.detection.fields import load_field_npz
+    from sbopt.detection.stream import detect_frames, detect_runs
+
     paths = [_check_file(p) for p in (args.file if isinstance(args.file, (list, tuple)) else [args.file])]
     kw = _common(args)
     if kw["n_boot"] < 2:
@@ -233,6 +251,8 @@ def analyse(args) -> tuple[DetectionResult, VelocityField | None]:
 
 
 def _is_grid(path: Path) -> bool:
+    from sbopt.detection.fields import is_grid_npz
+
     try:
         with np.load(path, allow_pickle=False) as data:
             return is_grid_npz(data)
@@ -260,6 +280,8 @@ def run(args) -> dict:
     Nothing goes to stderr but the one-line error: a numerical warning raised on the way is
     recorded and reported in the JSON (``"warnings"``), not printed.
     """
+    from sbopt.detection.correlation import DetectionError
+
     out_dir = getattr(args, "out", None)
     if out_dir is not None:
         output_dir(out_dir)  # before the work: an unwritable --out is refused at once

@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 
 from sbopt.cli.validate import add_figure_args, input_file, output_dir, write_figure
-from sbopt.friction.fitting import MODELS, fit, read_measurements
 
 __all__ = ["add_parser", "run"]
 
@@ -24,7 +23,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "constant stress ratio, to a CSV with columns aspect (= tan beta), stress_ratio[, stress_ratio_err].",
     )
     p.add_argument("file", help="CSV: aspect, stress_ratio, optional stress_ratio_err; '#' lines are comments")
-    p.add_argument("--model", choices=MODELS, required=True, help="x, incomplete-x or constant")
+    p.add_argument("--model", type=model_name, required=True, metavar="{x,incomplete-x,constant}",
+                   help="x, incomplete-x or constant")
     p.add_argument("--errors", metavar="COLUMN", default=None,
                    help="column of measured error bars of the stress ratio (default: stress_ratio_err if present); "
                         "with error bars the fit reports chi^2, dof, reduced chi^2 and p, and warns when rejected")
@@ -33,8 +33,20 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
+def model_name(text: str) -> str:
+    """``--model``: one of :data:`sbopt.friction.fitting.MODELS` (imported here, where it is used: the
+    fitting modules need scipy.optimize, which the other commands start without)."""
+    from sbopt.friction.fitting import MODELS
+
+    if text not in MODELS:
+        raise argparse.ArgumentTypeError(f"must be one of {', '.join(MODELS)}, got {text!r}")
+    return text
+
+
 def run(args) -> dict:
     """Fit and return the JSON-able result."""
+    from sbopt.friction.fitting import fit, read_measurements
+
     path = input_file(args.file, "FILE")
     if args.out:
         output_dir(args.out)

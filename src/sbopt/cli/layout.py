@@ -21,11 +21,7 @@ import logging
 import math
 
 from sbopt.cli.validate import add_figure_args, integer, number, write_figure
-from sbopt.layout.grid import LayoutInputError
-from sbopt.layout.lp import LayoutInfeasibleError
-from sbopt.layout.search import layout_search
 from sbopt.resources import check_memory
-from sbopt.scene import Scene
 
 __all__ = ["add_parser", "run", "estimate_memory"]
 
@@ -56,6 +52,8 @@ def add_parser(subparsers) -> None:
 
 
 def _finite(name: str, value, low: float, strict: bool) -> float:
+    from sbopt.layout.grid import LayoutInputError  # the layout modules (cvxpy) where used
+
     if value is None or not isinstance(value, (int, float)) or not math.isfinite(value) or (
         value <= low if strict else value < low
     ):
@@ -66,6 +64,11 @@ def _finite(name: str, value, low: float, strict: bool) -> float:
 
 def run(args) -> dict:
     """Run the layout search for parsed ``args`` and return the JSON dictionary."""
+    from sbopt.layout.grid import LayoutInputError
+    from sbopt.layout.lp import LayoutInfeasibleError
+    from sbopt.layout.search import layout_search
+    from sbopt.scene import Scene
+
     aspect = _finite("--aspect", args.aspect, 0.0, True)
     mu = _finite("--mu", args.mu, 0.0, False)
     mu_w = _finite("--wall-friction", getattr(args, "wall_friction", 0.0), 0.0, False)

@@ -7,8 +7,18 @@ and the plain arrays around them (bounds, variable slices, the force layout). Lo
 the symbolic assembly and the choice of independent rows; IPOPT's solvers are made from the
 loaded functions.
 
+The search (:mod:`sbopt.search.run`) also keeps each family's *outcome* in a scene (its verdict,
+reason and result; key: the family's plain-data form, the scene, the retries, the seed and the
+search's solver options), so that a second ``sbopt rank`` or ``sbopt catalogue`` on the same input
+reads its answers instead of solving again. Outcomes are deterministic (fixed seeds, no
+dependence on workers or order), so a reused one is the one a new run would compute. Off on its own
+with ``SBOPT_NO_RESULT_CACHE=1`` (the test suite does this: a test that patches the solver must not
+read another test's outcome); ``--no-cache`` turns off both.
+
 Where: ``$SBOPT_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/sbopt`` or ``~/.cache/sbopt``, one
-folder per sbopt and CasADi version. Off with ``SBOPT_NO_CACHE=1``, :func:`disable` or
+folder per sbopt and CasADi version and per digest of sbopt's source files (an edited checkout
+never reads what another version of the code stored). Nothing prunes old folders: delete
+``~/.cache/sbopt`` to reclaim the space. Off with ``SBOPT_NO_CACHE=1``, :func:`disable` or
 ``sbopt rank --no-cache``. Safe under concurrent processes: an entry is written to a temporary
 file in the same folder and renamed into place (atomic on POSIX), so a reader sees a whole entry
 or none; a damaged entry is ignored and rewritten. Nothing is written to the working directory.
@@ -29,11 +39,25 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["directory", "enabled", "disable", "enable", "load", "store", "key_of"]
+__all__ = ["directory", "enabled", "results_enabled", "disable", "enable", "load", "store", "key_of",
+           "source_digest"]
 
 log = logging.getLogger("sbopt")
 
-_STATE = {"enabled": None}
+_STATE = {"enabled": None, "digest": None}
+
+
+def source_digest() -> str:
+    """The first 12 hex digits of the sha256 of sbopt's ``.py`` files (their paths and contents), computed
+    once per process (about 100 files, a few ms)."""
+    if _STATE["digest"] is None:
+        root = Path(__file__).resolve().parents[1]
+        h = hashlib.sha256()
+        for path in sorted(root.rglob("*.py")):
+            h.update(str(path.relative_to(root)).encode())
+            h.update(path.read_bytes())
+        _STATE["digest"] = h.hexdigest()[:12]
+    return _STATE["digest"]
 
 
 def _versions() -> str:
@@ -41,7 +65,7 @@ def _versions() -> str:
 
     from sbopt import __version__
 
-    return f"sbopt-{__version__}-casadi-{casadi.__version__}"
+    return f"sbopt-{__version__}-casadi-{casadi.__version__}-{source_digest()}"
 
 
 def directory() -> Path:
@@ -57,6 +81,11 @@ def enabled() -> bool:
     if _STATE["enabled"] is not None:
         return bool(_STATE["enabled"])
     return os.environ.get("SBOPT_NO_CACHE", "") not in ("1", "true", "yes")
+
+
+def results_enabled() -> bool:
+    """Whether the search reads and writes family outcomes (the cache on, and no ``SBOPT_NO_RESULT_CACHE``)."""
+    return enabled() and os.environ.get("SBOPT_NO_RESULT_CACHE", "") not in ("1", "true", "yes")
 
 
 def disable() -> None:

@@ -27,10 +27,12 @@ every number of workers (only timings differ).
 
 from __future__ import annotations
 
+import dataclasses
 import gc
 import logging
 import math
 import os
+import pickle
 import sys
 import time
 import zlib
@@ -44,11 +46,11 @@ from sbopt.arrangement import ConfigurationError
 from sbopt.evaluate import evaluate
 from sbopt.families.base import Family
 from sbopt.families.spec import family_from_spec, family_spec
-from sbopt.nlp import FamilySolver, OptimizationResult
+from sbopt.nlp import FamilySolver, OptimizationResult, cache
 from sbopt.scene import Scene
 from sbopt.search.screen import steepness_verdict, topology_verdict
 
-__all__ = ["Outcome", "VERDICTS", "solve_families", "DEFAULT_RETRIES", "default_workers", "solvers", "clear_solvers"]
+__all__ = ["Outcome", "VERDICTS", "decide", "solve_families", "DEFAULT_RETRIES", "default_workers", "solvers", "clear_solvers"]
 
 log = logging.getLogger("sbopt")
 
@@ -89,6 +91,7 @@ class Outcome:
     attempts: int = 0
     time_s: float = 0.0
     result: OptimizationResult | None = field(default=None, repr=False)
+    cached: bool = False  # read from the on-disk cache (``time_s`` is then that of the run that stored it)
 
     def to_dict(self) -> dict:
         return {"family": self.family, "verdict": self.verdict, "reason": self.reason, "status": self.status,
@@ -225,9 +228,47 @@ def _decide(family: Family, scene: Scene, retries: int, seed: int, screen: bool 
     return Outcome(family.name, "solved", status=best.status, attempts=len(statuses), time_s=dt, result=best)
 
 
+#: The version of the stored outcomes' form (part of their cache key).
+OUTCOME_FORM = "Outcome/1"
+
+
+def _outcome_key(family: Family, scene: Scene, retries: int, seed: int, screen: bool) -> str | None:
+    """The cache key of a family's outcome in a scene; None for a family without a plain-data form."""
+    if family.kind == "layout-lp" or not cache.results_enabled():
+        return None
+    try:
+        spec = family_spec(family)
+    except Exception:  # noqa: BLE001 - a user's layout: not cached
+        return None
+    return cache.key_of(OUTCOME_FORM, spec, scene.to_dict(), int(retries), int(seed), bool(screen),
+                        sorted(SEARCH_OPTIONS.items()), SEARCH_ROUNDS)
+
+
+def decide(family: Family, scene: Scene, retries: int = DEFAULT_RETRIES, seed: int = 0,
+           screen: bool = True) -> Outcome:
+    """One family's outcome in ``scene`` (module docstring), read from the on-disk cache when a run
+    with the same inputs stored it (:mod:`sbopt.nlp.cache`), else computed and stored."""
+    key = _outcome_key(family, scene, retries, seed, screen)
+    data = cache.load(key) if key is not None else None
+    if data is not None:
+        try:
+            oc = pickle.loads(data)
+            if isinstance(oc, Outcome) and oc.family == family.name:
+                return dataclasses.replace(oc, cached=True)
+        except Exception as exc:  # noqa: BLE001 - a damaged entry: solve again and rewrite it
+            log.info("cache: unreadable outcome of %s (%s)", family.name, exc)
+    oc = _decide(family, scene, retries, seed, screen)
+    if key is not None:
+        try:
+            cache.store(key, pickle.dumps(oc, protocol=pickle.HIGHEST_PROTOCOL))
+        except (pickle.PicklingError, TypeError, AttributeError) as exc:  # not storable: keep the answer
+            log.info("cache: cannot store the outcome of %s (%s)", family.name, exc)
+    return oc
+
+
 def _task(args) -> Outcome:
     spec, scene_dict, retries, seed, screen = args
-    return _decide(family_from_spec(spec), Scene.from_dict(scene_dict), retries, seed, screen)
+    return decide(family_from_spec(spec), Scene.from_dict(scene_dict), retries, seed, screen)
 
 
 def solve_families(scene: Scene, families: Sequence[Family], workers: int | None = None, progress: bool = True,
@@ -266,10 +307,13 @@ def solve_families(scene: Scene, families: Sequence[Family], workers: int | None
                     if bar is not None:
                         bar.update()
         for i in local:
-            out[i] = _decide(fams[i], scene, retries, seed, screen)
+            out[i] = decide(fams[i], scene, retries, seed, screen)
             if bar is not None:
                 bar.update()
     finally:
         if bar is not None:
             bar.close()
+    n_cached = sum(1 for oc in out if oc is not None and oc.cached)
+    if n_cached:
+        log.info("cache: %d of %d family outcomes read from %s", n_cached, len(out), cache.directory())
     return out  # type: ignore[return-value]
