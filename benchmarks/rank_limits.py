@@ -1,11 +1,14 @@
 """`sbopt rank` at the limits researchers use: time, memory and the accounting of every family.
 
-Each row runs `sbopt rank` as a subprocess (process start-up included), with the compiled-NLP
-cache in a fresh folder (cold) and then again on that folder (warm), and records the wall time,
-the CPU time, the peak RSS of the largest process, the outcome counts and the optimum: its stress
-ratio s and the gap to the paper's s_min = (mu + sqrt(1 + mu^2))^2, the lower bound of every
-layout with frictionless walls (the "error" beside the time). A 100-point catalogue at 4x4 / 3
-is timed through the Python API (two processes).
+Each row runs `sbopt rank` as a subprocess (process start-up included) three times on one cache
+folder: "cold" (a fresh folder: everything built and solved, and stored), "warm NLPs" (the
+compiled NLPs read back, the family outcomes not: `SBOPT_NO_RESULT_CACHE=1`, every family solved
+again), and "warm" (the default: the family outcomes read back too, as a user's second run of the
+same ranking). Each records the wall time, the CPU time, the peak RSS of the largest process of that
+run, the outcome counts and the optimum: its stress ratio s and the gap to the paper's
+s_min = (mu + sqrt(1 + mu^2))^2, the lower bound of every layout with frictionless walls (the
+"error" beside the time). A 100-point catalogue at 4x4 / 3 is timed through the Python API (two
+processes), cold and warm.
 
 Run: PYTHONPATH=src python benchmarks/rank_limits.py [--quick] [--out docs/benchmarks]
 Writes rank_limits.md and rank_limits.csv.
@@ -34,10 +37,22 @@ from sbopt import theory  # noqa: E402
 ASPECT, MU = 0.6, 0.2176
 
 
-def run_rank(cells: int, refl: int, cache_dir: str, workers: int, timeout: float) -> dict:
-    cmd = [sys.executable, "-m", "sbopt.cli", "rank", "--aspect", str(ASPECT), "--mu", str(MU), "--max-cells",
-           str(cells), "--max-reflections", str(refl), "--workers", str(workers), "--no-progress"]
+#: Runs its arguments and reports, on its last stderr line, the peak RSS of that run's processes (the
+#: largest of them: the rank process and its workers), which the benchmark's own children's maximum
+#: would mix up with earlier rows.
+_WRAP = ("import resource, subprocess, sys; r = subprocess.run(sys.argv[1:]); "
+         "sys.stderr.write('\\nRSS %d\\n' % resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss); "
+         "sys.exit(r.returncode)")
+
+
+def run_rank(cells: int, refl: int, cache_dir: str, workers: int, timeout: float, results: bool = True) -> dict:
+    cmd = [sys.executable, "-c", _WRAP, sys.executable, "-m", "sbopt.cli", "rank", "--aspect", str(ASPECT),
+           "--mu", str(MU), "--max-cells", str(cells), "--max-reflections", str(refl), "--workers", str(workers),
+           "--no-progress"]
     env = dict(os.environ, SBOPT_CACHE_DIR=cache_dir, PYTHONPATH=str(ROOT / "src"))
+    env.pop("SBOPT_NO_RESULT_CACHE", None)
+    if not results:
+        env["SBOPT_NO_RESULT_CACHE"] = "1"
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     try:
@@ -46,8 +61,9 @@ def run_rank(cells: int, refl: int, cache_dir: str, workers: int, timeout: float
         return {"wall_s": float("nan"), "note": f"not finished in {timeout:.0f} s"}
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    rss = [ln for ln in out.stderr.splitlines() if ln.startswith("RSS ")]
     row = {"wall_s": wall, "cpu_s": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime),
-           "peak_rss_mb": after.ru_maxrss / 1024.0}
+           "peak_rss_mb": int(rss[-1].split()[1]) / 1024.0 if rss else float("nan")}
     if out.returncode != 0:
         row["note"] = f"exit {out.returncode}: {out.stderr.strip()[:200]}"
         return row
@@ -59,10 +75,15 @@ def run_rank(cells: int, refl: int, cache_dir: str, workers: int, timeout: float
     return row
 
 
-def catalogue_row(n: int) -> dict:
+def catalogue_row(n: int, cache_dir: str) -> dict:
+    """The sweep through the API in this process, on the cache folder ``cache_dir``."""
+    os.environ["SBOPT_CACHE_DIR"] = cache_dir
+    os.environ.pop("SBOPT_NO_RESULT_CACHE", None)
     from sbopt.catalogue import sweep
     from sbopt.scene import Scene
+    from sbopt.search import run
 
+    run.clear_solvers()  # as a new process: nothing compiled in memory
     t0 = time.perf_counter()
     cat = sweep(Scene.from_aspect(1.0, mu=MU), list(np.linspace(0.3, 3.0, n)), max_cells=4, max_reflections=3,
                 workers=2, progress=False)
@@ -71,7 +92,7 @@ def catalogue_row(n: int) -> dict:
     return {"wall_s": wall, "scenes": n, "max_gap_to_s_min": max(gaps), "min_gap_to_s_min": min(gaps)}
 
 
-def write(rows: list, cat: dict | None, out: Path, workers: int, note: str = "") -> None:
+def write(rows: list, cat: list | None, out: Path, workers: int, note: str = "") -> None:
     out.mkdir(parents=True, exist_ok=True)
     keys = sorted({k for r in rows for k in r})
     with open(out / "rank_limits.csv", "w", newline="") as fh:
@@ -91,10 +112,11 @@ def write(rows: list, cat: dict | None, out: Path, workers: int, note: str = "")
                   f"{r.get('n_alias', '')} | {r.get('n_not_admissible', '')} | {r.get('n_not_realizable', '')} | "
                   f"{r.get('n_solver_failed', '')} | {r.get('s_best', float('nan')):.6f} | "
                   f"{r.get('gap_to_s_min', float('nan')):.2e} |" + (f" {r['note']}" if "note" in r else ""))
-    if cat:
-        md += ["", f"Catalogue: {cat['scenes']} scenes at 4x4 / 3 (tan(beta) 0.3-3, two processes): "
-                   f"{cat['wall_s']:.1f} s; gap of the best s to s_min between {cat['min_gap_to_s_min']:.2e} and "
-                   f"{cat['max_gap_to_s_min']:.2e}.", ""]
+    for c in cat or []:
+        md += ["", f"Catalogue ({c['cache']} cache): {c['scenes']} scenes at 4x4 / 3 (tan(beta) 0.3-3, two "
+                   f"processes): {c['wall_s']:.1f} s; gap of the best s to s_min between {c['min_gap_to_s_min']:.2e} "
+                   f"and {c['max_gap_to_s_min']:.2e}."]
+    md.append("")
     if note:
         md += ["", note, ""]
     (out / "rank_limits.md").write_text("\n".join(md))
@@ -111,13 +133,16 @@ def main(argv=None):
     rows = []
     for cells, refl in limits:
         with tempfile.TemporaryDirectory(prefix="sbopt-bench-cache-") as cache_dir:
-            for state in ("cold", "warm"):
-                r = run_rank(cells, refl, cache_dir, a.workers, a.timeout)
+            for state, results in (("cold", True), ("warm NLPs", False), ("warm", True)):
+                r = run_rank(cells, refl, cache_dir, a.workers, a.timeout, results)
                 r.update(case=f"rank {cells}x{cells} / {refl}", cache=state)
                 rows.append(r)
                 print(json.dumps(r), flush=True)
-    cat = catalogue_row(10 if a.quick else 100)
-    print(json.dumps(cat), flush=True)
+    cat = []
+    with tempfile.TemporaryDirectory(prefix="sbopt-bench-cache-") as cache_dir:
+        for state in ("cold", "warm"):
+            cat.append(dict(catalogue_row(10 if a.quick else 100, cache_dir), cache=state))
+            print(json.dumps(cat[-1]), flush=True)
     write(rows, cat, Path(a.out), a.workers)
     print(f"wrote {Path(a.out) / 'rank_limits.md'}")
 

@@ -35,6 +35,8 @@ from sbopt.families import Family, lattice
 from sbopt.families.spec import family_spec
 from sbopt.nlp import OptimizationResult
 from sbopt.search.generate import generate_families
+from sbopt.search.identity import keys as result_keys
+from sbopt.search.identity import layout_of as _layout_of
 from sbopt.search.run import DEFAULT_RETRIES, VERDICTS, Outcome, solve_families
 from sbopt.scene import Scene
 from sbopt.tolerances import DEFAULT, TINY
@@ -204,21 +206,30 @@ def flat_parameters(family: Family, theta, scene: Scene, e: float, delta: float 
     return tuple(flat)
 
 
-def _layout_of(res: OptimizationResult):
-    """``(configuration, evaluation)`` of the layout a result stands for: a degenerate boundary solution
-    stands for the smaller layout it became."""
-    if res.degenerate and res.boundary is not None and res.boundary[1].realizable:
-        return res.boundary
-    return res.configuration, res.check
+def _flat_cached(fam: Family, res: OptimizationResult, scene: Scene, rtol: float, atol: float) -> tuple[str, ...]:
+    """:func:`flat_parameters` of an optimum, kept in the on-disk outcome cache (:mod:`sbopt.nlp.cache`)
+    with the family's outcome: the same inputs give the same evaluations."""
+    import json
 
+    from sbopt.nlp import cache
 
-def _skeleton(res: OptimizationResult) -> str | None:
-    """The key of the result's mechanism skeleton (:meth:`Configuration.canonical_key` with ``sliding``)."""
-    cfg, ev = _layout_of(res)
-    if cfg is None or ev is None or ev.segment_slip is None or len(ev.segment_slip) != len(cfg.segments):
-        return None
-    slip = np.abs(np.asarray(ev.segment_slip, float))
-    return cfg.canonical_key(sliding=slip > DEFAULT.sliding * max(float(slip.max(initial=0.0)), TINY))
+    key = None
+    if cache.results_enabled():
+        try:
+            key = cache.key_of("Flat/1", family_spec(fam), scene.to_dict(), tuple(float(t) for t in res.theta),
+                               float(res.dissipation), float(rtol), float(atol))
+        except Exception:  # noqa: BLE001 - no plain-data form: computed, not kept
+            key = None
+    data = cache.load(key) if key is not None else None
+    if data is not None:
+        try:
+            return tuple(json.loads(data))
+        except ValueError:
+            pass
+    flat = flat_parameters(fam, res.theta, scene, res.dissipation, rtol=rtol, atol=atol)
+    if key is not None:
+        cache.store(key, json.dumps(list(flat)).encode())
+    return flat
 
 
 #: Which of two equal entries is shown: the family of the smaller space first (module docstring).
@@ -236,7 +247,7 @@ def _simpler(a, b) -> bool:
     return rank_of(a) < rank_of(b)
 
 
-def _dedupe(solved, rtol: float = RTOL, atol: float = ATOL):
+def _dedupe(solved, rtol: float = RTOL, atol: float = ATOL, known: dict | None = None):
     """One entry per layout, then one per mechanism.
 
     Layout: a degenerate boundary solution counts as the smaller layout it became (a 2x2 lattice
@@ -246,16 +257,25 @@ def _dedupe(solved, rtol: float = RTOL, atol: float = ATOL):
     removed) and the same ``e`` within the class tolerance count once: a branched layout whose lenses
     do not slide moves like the X, and is the X's alias. Among members with the same ``e`` the entry
     shown is the simplest (:func:`_simpler`), so the X stands for the grid layout that reproduces it,
-    whichever of the two came out lower in the last digits."""
+    whichever of the two came out lower in the last digits.
+
+    ``known``: the keys (:func:`sbopt.search.identity.keys`) already computed, by family name (the
+    search's outcomes carry them); the others are computed here."""
+    known = dict(known or {})
+
+    def keys_of(fr):
+        if fr[0].name not in known:
+            known[fr[0].name] = result_keys(fr[1])
+        return known[fr[0].name]
+
     def same_e(a, b):
         return abs(a[1].dissipation - b[1].dissipation) <= atol + rtol * abs(b[1].dissipation)
 
     entries = [((fam, res), []) for fam, res in solved]
-    layout_key = lambda fr: (_layout_of(fr[1])[0].canonical_key()  # noqa: E731
-                             if _layout_of(fr[1])[0] is not None else fr[0].name)
+    layout_key = lambda fr: keys_of(fr)[0] or fr[0].name  # noqa: E731
     # the same layout is one entry whatever its e (the lowest found stands for it); the same mechanism
     # only with the same e
-    for key_of, need_e in ((layout_key, False), (lambda fr: _skeleton(fr[1]), True)):
+    for key_of, need_e in ((layout_key, False), (lambda fr: keys_of(fr)[1], True)):
         groups: dict[str, int] = {}
         merged: list = []
         for fr, al in entries:
@@ -376,7 +396,7 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
         solved.append((grid_fam, grid_oc.result))
     solved = sorted(solved, key=lambda fr: (fr[1].dissipation, fr[0].name))
     best_family = min((r.stress_ratio for f, r in solved if f.kind != "layout-lp"), default=None)
-    solved, aliases = _dedupe(solved, rtol, atol)
+    solved, aliases = _dedupe(solved, rtol, atol, {o.family: o.keys for o in outs if o.keys is not None})
     solved, aliases = _fold_grid(solved, aliases, rtol, atol)
     alias_names = {a for al in aliases for a in al}
     if grid_oc is not None and space == "branched":
@@ -387,7 +407,7 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
     base_e = {fam.name: res.dissipation for fam, res in solved}
     groups = group_classes([r.dissipation for _, r in solved], rtol, atol)
     class_of = {i: c for c, g in enumerate(groups) for i in g}
-    flat = {i: flat_parameters(solved[i][0], solved[i][1].theta, scene, solved[i][1].dissipation, rtol=rtol, atol=atol)
+    flat = {i: _flat_cached(solved[i][0], solved[i][1], scene, rtol, atol)
             for i in (groups[0] if groups else []) if solved[i][0].kind != "layout-lp"}
     confs = tuple(
         RankedConfiguration(

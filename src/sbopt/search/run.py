@@ -19,6 +19,12 @@ For each family, in this order (the first that applies decides):
 Successful families come back as ``"solved"``; the ranking then calls each ``"optimal"`` or, when
 its optimum is a layout that another family already reached, ``"alias"``.
 
+Outcomes are kept in the on-disk cache (:mod:`sbopt.nlp.cache`; key: the family's plain-data form,
+the scene, ``retries``, ``seed``, ``screen`` and the search's IPOPT options): a family whose outcome
+a run with the same inputs stored is read back (``Outcome.cached``), not solved, and a ranking
+whose every outcome is stored starts no worker. Each solved outcome carries the keys the ranking
+compares layouts and mechanisms by (:mod:`sbopt.search.identity`), computed where it was solved.
+
 Parallel runs (``workers > 1``) use a process pool; each task rebuilds its family from its plain
 data form (:mod:`sbopt.families.spec`) and each worker keeps its compiled NLPs for the tasks it
 gets. Outcomes come back in the order of the families, and every number in them is the same for
@@ -48,6 +54,7 @@ from sbopt.families.base import Family
 from sbopt.families.spec import family_from_spec, family_spec
 from sbopt.nlp import FamilySolver, OptimizationResult, cache
 from sbopt.scene import Scene
+from sbopt.search.identity import keys as result_keys
 from sbopt.search.screen import steepness_verdict, topology_verdict
 
 __all__ = ["Outcome", "VERDICTS", "decide", "solve_families", "DEFAULT_RETRIES", "default_workers", "solvers", "clear_solvers"]
@@ -91,6 +98,7 @@ class Outcome:
     attempts: int = 0
     time_s: float = 0.0
     result: OptimizationResult | None = field(default=None, repr=False)
+    keys: tuple | None = None  # a solved family's (layout key, skeleton key), sbopt.search.identity
     cached: bool = False  # read from the on-disk cache (``time_s`` is then that of the run that stored it)
 
     def to_dict(self) -> dict:
@@ -210,8 +218,9 @@ def _decide(family: Family, scene: Scene, retries: int, seed: int, screen: bool 
             return Outcome(family.name, "solver_failed", f"the evaluation at its uniform cells: {exc}",
                            "evaluation failed", 1, time.perf_counter() - t0)
         if res is not None:
+            keys = result_keys(res)
             return Outcome(family.name, "solved", status=res.status, attempts=1,
-                           time_s=time.perf_counter() - t0, result=res)
+                           time_s=time.perf_counter() - t0, result=res, keys=keys)
     rng = np.random.default_rng([seed, zlib.crc32(family.name.encode())])
     starts = [None] + ([family.retry_theta(rng) for _ in range(retries)] if family.n_params else [])
     best, reasons, statuses = None, [], []
@@ -222,14 +231,16 @@ def _decide(family: Family, scene: Scene, retries: int, seed: int, screen: bool 
             break  # the first usable start decides; the retries exist for failures
         reasons.append(f"start {k + 1}: {why}")
         log.info("%s: %s (%s)", family.name, why, status)
-    dt = time.perf_counter() - t0
     if best is None:
+        dt = time.perf_counter() - t0
         return Outcome(family.name, "solver_failed", "; ".join(reasons), "; ".join(statuses), len(starts), dt)
-    return Outcome(family.name, "solved", status=best.status, attempts=len(statuses), time_s=dt, result=best)
+    keys = result_keys(best)
+    return Outcome(family.name, "solved", status=best.status, attempts=len(statuses),
+                   time_s=time.perf_counter() - t0, result=best, keys=keys)
 
 
 #: The version of the stored outcomes' form (part of their cache key).
-OUTCOME_FORM = "Outcome/1"
+OUTCOME_FORM = "Outcome/2"
 
 
 def _outcome_key(family: Family, scene: Scene, retries: int, seed: int, screen: bool) -> str | None:
@@ -244,19 +255,28 @@ def _outcome_key(family: Family, scene: Scene, retries: int, seed: int, screen: 
                         sorted(SEARCH_OPTIONS.items()), SEARCH_ROUNDS)
 
 
+def _cached(family: Family, key: str | None) -> Outcome | None:
+    """The stored outcome of ``key``, or None (none stored, or a damaged entry: then solved again)."""
+    data = cache.load(key) if key is not None else None
+    if data is None:
+        return None
+    try:
+        oc = pickle.loads(data)
+        if isinstance(oc, Outcome) and oc.family == family.name:
+            return dataclasses.replace(oc, cached=True)
+    except Exception as exc:  # noqa: BLE001 - a damaged entry: solve again and rewrite it
+        log.info("cache: unreadable outcome of %s (%s)", family.name, exc)
+    return None
+
+
 def decide(family: Family, scene: Scene, retries: int = DEFAULT_RETRIES, seed: int = 0,
            screen: bool = True) -> Outcome:
     """One family's outcome in ``scene`` (module docstring), read from the on-disk cache when a run
     with the same inputs stored it (:mod:`sbopt.nlp.cache`), else computed and stored."""
     key = _outcome_key(family, scene, retries, seed, screen)
-    data = cache.load(key) if key is not None else None
-    if data is not None:
-        try:
-            oc = pickle.loads(data)
-            if isinstance(oc, Outcome) and oc.family == family.name:
-                return dataclasses.replace(oc, cached=True)
-        except Exception as exc:  # noqa: BLE001 - a damaged entry: solve again and rewrite it
-            log.info("cache: unreadable outcome of %s (%s)", family.name, exc)
+    oc = _cached(family, key)
+    if oc is not None:
+        return oc
     oc = _decide(family, scene, retries, seed, screen)
     if key is not None:
         try:
@@ -287,14 +307,20 @@ def solve_families(scene: Scene, families: Sequence[Family], workers: int | None
 
         bar = tqdm(total=len(fams), desc="families", leave=False, file=sys.stderr)
     out: list[Outcome | None] = [None] * len(fams)
+    for i, fam in enumerate(fams):  # the stored outcomes first: a repeated ranking starts no worker
+        out[i] = _cached(fam, _outcome_key(fam, scene, retries, seed, screen))
+        if out[i] is not None and bar is not None:
+            bar.update()
     specs = []
     for i, fam in enumerate(fams):
+        if out[i] is not None:
+            continue
         try:
             specs.append((i, family_spec(fam) if fam.kind != "layout-lp" else None))
         except Exception:  # noqa: BLE001 - no plain-data form: solved here
             specs.append((i, None))
-    remote = [(i, s) for i, s in specs if s is not None] if workers > 1 and len(fams) > 1 else []
-    local = [i for i, s in specs if s is None] if remote else list(range(len(fams)))
+    remote = [(i, s) for i, s in specs if s is not None] if workers > 1 and len(specs) > 1 else []
+    local = [i for i, s in specs if s is None] if remote else [i for i, _ in specs]
     try:
         if remote:
             import multiprocessing as mp
