@@ -115,3 +115,29 @@ def test_a_damaged_outcome_entry_is_solved_again(tmp_path, monkeypatch):
     assert not again.cached and again.verdict == good.verdict
     assert again.result.dissipation == pytest.approx(good.result.dissipation, rel=1e-12)
     assert run.decide(x_family(), sc).cached  # rewritten whole
+
+
+@pytest.mark.parametrize("command", ["rank", "catalogue"])
+def test_no_cache_flag_writes_nothing(command, tmp_path, monkeypatch, capsys):
+    """``--no-cache`` in both commands that search: nothing is read from or written to the cache folder."""
+    from pathlib import Path
+
+    from derivations import cli_run
+
+    cache_dir = tmp_path / "cache"
+    monkeypatch.setenv("SBOPT_CACHE_DIR", str(cache_dir))
+    monkeypatch.delenv("SBOPT_NO_RESULT_CACHE", raising=False)
+    monkeypatch.setitem(cache._STATE, "enabled", None)
+    run.clear_solvers()
+    scene = Path(__file__).resolve().parents[1] / "models" / "scenes" / "paper-frictionless.toml"
+    argv = (["rank", "--aspect", "0.8", "--mu", "0.2176"] if command == "rank" else
+            ["catalogue", str(scene), "--aspect-range", "0.8:1.0:2", "--out", str(tmp_path / "out"), "--no-figures"])
+    code, _, err = cli_run(capsys, *argv, "--max-cells", "1", "--max-reflections", "0", "--workers", "1",
+                           "--no-progress", "--no-cache")
+    assert code == 0, err
+    assert not cache_dir.exists()
+    cache.enable()
+    code, _, err = cli_run(capsys, *argv, "--max-cells", "1", "--max-reflections", "0", "--workers", "1",
+                           "--no-progress")
+    assert code == 0, err
+    assert any(cache_dir.rglob("*"))  # without the flag the same run stores its NLPs and outcomes

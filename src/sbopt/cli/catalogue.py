@@ -33,6 +33,8 @@ def add_parser(sub):
                    help="local processes, >= 1 (default: all cores; 1: serial)")
     c.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler")
     c.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    c.add_argument("--no-cache", action="store_true",
+                   help="neither read nor write the cache of compiled NLPs and family outcomes")
     c.set_defaults(func=run)
     return c
 
@@ -90,6 +92,10 @@ def run(args) -> dict:
     mus = parse_range(args.mu_range, "--mu-range") if args.mu_range else None
     mws = parse_range(args.wall_friction_range, "--wall-friction-range") if args.wall_friction_range else None
     out = output_dir(args.out)  # before the sweep: no work thrown away on an unwritable --out
+    if getattr(args, "no_cache", False):
+        from sbopt.nlp import cache
+
+        cache.disable()
     cat = sweep(base, aspects, mus, mws, max_cells=args.max_cells, max_reflections=args.max_reflections,
                 workers=args.workers, scheduler=args.scheduler, progress=progress_enabled(args),
                 space=args.space, grid=args.grid)

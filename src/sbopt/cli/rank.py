@@ -33,7 +33,8 @@ def add_parser(sub):
     r.add_argument("--retries", type=integer("--retries", low=0), default=2,
                    help="further seeded starts for a family whose NLP fails (default 2)")
     r.add_argument("--seed", type=integer("--seed", low=0), default=0, help="seed of those starts (default 0)")
-    r.add_argument("--no-cache", action="store_true", help="neither read nor write the compiled-NLP cache")
+    r.add_argument("--no-cache", action="store_true",
+                   help="neither read nor write the cache of compiled NLPs and family outcomes")
     r.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     r.set_defaults(func=run)
     return r
