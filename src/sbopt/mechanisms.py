@@ -223,17 +223,16 @@ def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096,
     c = np.array([r[1] for r in rows])
     scale = max(zero_tol * 1e9, np.max(np.abs(c)), TINY)
     bound = 1e3 * scale
-    out: list[np.ndarray] = []
+    leaves: list[tuple[list[int], tuple]] = []  # (pattern, its margin LP's point and margin)
     margin_lp = _MarginLP(G, c, bound, scale)
 
     def dfs(prefix: list[int], r) -> None:
         # ``r`` is the margin LP of ``prefix``, solved by the caller when it checked the prefix
-        if len(out) >= max_patterns:
+        if len(leaves) >= max_patterns:
             return
         k = len(prefix)
         if k == len(rows):
-            t = _central(G, c, prefix, min(r[1], scale) / 2, bound)
-            out.append(v0 + Z @ (r[0] if t is None else t))
+            leaves.append((list(prefix), r))
             return
         for s in allowed[k]:
             trial = prefix + [s]
@@ -249,8 +248,14 @@ def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096,
                 margin_lp.pop()
 
     dfs([], None)
-    if len(out) >= max_patterns:
+    if len(leaves) >= max_patterns:
         raise RuntimeError(
             f"more than {max_patterns} slip-sign patterns: the layout has too many free velocity modes"
         )
+    # each face's point is chosen only once the enumeration is known to finish: a layout with too many
+    # faces is refused after the cheap margin LPs, without one central-point LP per face found so far
+    out = []
+    for prefix, r in leaves:
+        t = _central(G, c, prefix, min(r[1], scale) / 2, bound)
+        out.append(v0 + Z @ (r[0] if t is None else t))
     return out or [v0]
