@@ -39,7 +39,8 @@ ALLOWED = {
     ("friction/fitting.py", "1e-14"): 3,  # scipy least_squares' xtol, ftol, gtol
     ("friction/x_curve.py", "1e-5"): 1,  # scipy minimize_scalar's xatol (x_curve_minimum's keyword)
     ("lp.py", "1e-9"): 1,  # Backend.feas_tol of HiGHS: the accuracy the solver declares, not sbopt's threshold
-    ("lp.py", "1e-7"): 1,  # Backend.feas_tol of Clarabel: likewise
+    ("lp.py", "1e-7"): 2,  # Backend.feas_tol of Clarabel: likewise; and HiGHS's default feasibility, restored
+    ("lp.py", "1e-10"): 1,  # TIGHT_FEASIBILITY: HiGHS's feasibility options on its second try (a solver option)
     # weights, steps and start points
     ("nlp/projection.py", "1e-10"): 1,  # VELOCITY_WEIGHT: a regularisation weight in the objective
     ("ranking.py", "1e-2"): 1,  # flat_parameters' step delta (a probe distance, not a tolerance)

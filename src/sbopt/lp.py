@@ -10,6 +10,8 @@ backend is asked. Backends declare what they can do (:data:`BACKENDS`), as linop
 * ``"highs"``: ``highspy.Highs`` (dual simplex, no console output; presolve only above
   :data:`SMALL_LP` entries; one instance per process, its model cleared for each LP). Fast: a few
   hundred microseconds per small LP, which is what the slip-sign enumeration and the statics need.
+  An answer it calls optimal that fails the check, or no verdict at all, gets a second HiGHS try with
+  feasibility tolerances :data:`TIGHT_FEASIBILITY` and presolve, before Clarabel is asked.
 * ``"clarabel"``: the same LP as a cvxpy problem solved by Clarabel (an interior-point method).
   cvxpy is imported only when this backend is used, so a ranking that never needs it does not
   pay for its import.
@@ -151,7 +153,14 @@ def _instance(hp):
     return h
 
 
-def _highs(lp: LP) -> LPResult:
+#: HiGHS's primal and dual feasibility tolerances on the second try of an LP whose first answer was
+#: "optimal" but violated the LP by more than the accepted tolerance, or ended without a verdict
+#: (HiGHS's default is 1e-7, scaled; measured on an 8x8/6 mirror pair's 525-face evaluations: 123 such
+#: answers, each re-solved to a violation below 1e-13 relative, instead of by Clarabel at 76 ms each).
+TIGHT_FEASIBILITY = 1e-10
+
+
+def _highs(lp: LP, tight: bool = False) -> LPResult:
     import highspy as hp
 
     _silence_banner()
@@ -167,7 +176,10 @@ def _highs(lp: LP) -> LPResult:
     h = _instance(hp)
     # presolve costs more than it saves on the small LPs of the slip-sign enumeration and the statics
     # (measured: a 861-mechanism evaluation 6.5 s with it, 4.6 s without, the same e to 4e-16)
-    h.setOptionValue("presolve", "off" if m * n <= SMALL_LP else "choose")
+    h.setOptionValue("presolve", "off" if m * n <= SMALL_LP and not tight else "choose")
+    feas = TIGHT_FEASIBILITY if tight else 1e-7  # 1e-7: HiGHS's default (the instance is reused)
+    h.setOptionValue("primal_feasibility_tolerance", feas)
+    h.setOptionValue("dual_feasibility_tolerance", feas)
     model = hp.HighsLp()
     model.num_col_, model.num_row_ = n, m
     model.col_cost_ = np.asarray(lp.c, float)
@@ -235,6 +247,8 @@ def _clarabel(lp: LP) -> LPResult:
 
 
 _SOLVE = {"highs": _highs, "clarabel": _clarabel}
+#: A backend's second try before the next backend is asked (HiGHS: tight tolerances, presolve on).
+_RETRY = {"highs": lambda lp: _highs(lp, tight=True)}
 
 
 def solve(lp: LP, backends: tuple[str, ...] = DEFAULT_BACKENDS, feas_tol: float = TOLERANCES.lp_feasibility) -> LPResult:
@@ -251,11 +265,13 @@ def solve(lp: LP, backends: tuple[str, ...] = DEFAULT_BACKENDS, feas_tol: float 
     scale = max([1.0] + [float(f.max()) for f in finite if f.size])
     messages = []
     for b in backends:
-        res = _SOLVE[b](lp)
-        if res.status == "optimal" and lp.violation(res.x) > max(feas_tol, BACKENDS[b].feas_tol) * scale:
-            messages.append(f"{b}: optimal point violates the LP by {lp.violation(res.x):.2e}")
-            continue
-        if res.status != "error":
-            return res
-        messages.append(res.message)
+        tries = [_SOLVE[b]] + ([_RETRY[b]] if b in _RETRY and _SOLVE[b] is _highs else [])
+        for attempt in tries:  # HiGHS: a second try with tight tolerances and presolve before the next backend
+            res = attempt(lp)
+            if res.status == "optimal" and lp.violation(res.x) > max(feas_tol, BACKENDS[b].feas_tol) * scale:
+                messages.append(f"{b}: optimal point violates the LP by {lp.violation(res.x):.2e}")
+                continue
+            if res.status != "error":
+                return res
+            messages.append(res.message)
     return LPResult("error", message="; ".join(messages))
