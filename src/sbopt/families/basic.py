@@ -46,10 +46,15 @@ def _coincides(family: Family, theta) -> bool:
 
 def _distinct_start(family: Family) -> np.ndarray:
     theta0 = np.asarray(family.theta0, float)
-    candidates = [theta0, np.clip(0.8 * theta0, family.lower, family.upper)]
-    rng = np.random.default_rng(zlib.crc32(family.name.encode()))
-    candidates += [family.random_theta(rng) for _ in range(20)]
-    for th in candidates:
+
+    def candidates():  # drawn only as far as needed (the same draws, in the same order)
+        yield theta0
+        yield np.clip(0.8 * theta0, family.lower, family.upper)
+        rng = np.random.default_rng(zlib.crc32(family.name.encode()))
+        for _ in range(20):
+            yield family.random_theta(rng)
+
+    for th in candidates():
         if not _coincides(family, th):
             return th
     return theta0  # the screen then reports that the start makes no layout
