@@ -220,16 +220,8 @@ def _flat_cached(fam: Family, res: OptimizationResult, scene: Scene, rtol: float
                                float(res.dissipation), float(rtol), float(atol))
         except Exception:  # noqa: BLE001 - no plain-data form: computed, not kept
             key = None
-    data = cache.load(key) if key is not None else None
-    if data is not None:
-        try:
-            return tuple(json.loads(data))
-        except ValueError:
-            pass
-    flat = flat_parameters(fam, res.theta, scene, res.dissipation, rtol=rtol, atol=atol)
-    if key is not None:
-        cache.store(key, json.dumps(list(flat)).encode())
-    return flat
+    return cache.remember(key, lambda: flat_parameters(fam, res.theta, scene, res.dissipation, rtol=rtol, atol=atol),
+                          lambda flat: json.dumps(list(flat)).encode(), lambda data: tuple(json.loads(data)))
 
 
 #: Which of two equal entries is shown: the family of the smaller space first (module docstring).

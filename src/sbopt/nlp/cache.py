@@ -40,7 +40,7 @@ import tempfile
 from pathlib import Path
 
 __all__ = ["directory", "enabled", "results_enabled", "disable", "enable", "load", "store", "key_of",
-           "source_digest"]
+           "source_digest", "fetch", "keep", "remember"]
 
 log = logging.getLogger("sbopt")
 
@@ -77,15 +77,19 @@ def directory() -> Path:
     return Path(base) / _versions()
 
 
+def _switched_off(variable: str) -> bool:
+    return os.environ.get(variable, "") in ("1", "true", "yes")
+
+
 def enabled() -> bool:
     if _STATE["enabled"] is not None:
         return bool(_STATE["enabled"])
-    return os.environ.get("SBOPT_NO_CACHE", "") not in ("1", "true", "yes")
+    return not _switched_off("SBOPT_NO_CACHE")
 
 
 def results_enabled() -> bool:
     """Whether the search reads and writes family outcomes (the cache on, and no ``SBOPT_NO_RESULT_CACHE``)."""
-    return enabled() and os.environ.get("SBOPT_NO_RESULT_CACHE", "") not in ("1", "true", "yes")
+    return enabled() and not _switched_off("SBOPT_NO_RESULT_CACHE")
 
 
 def disable() -> None:
@@ -127,3 +131,40 @@ def store(key: str, data: bytes) -> None:
         os.replace(tmp, folder / key)
     except OSError as exc:  # a full disk or a read-only home: go on without the cache
         log.info("cache: cannot write %s (%s)", folder, exc)
+
+
+def fetch(key: str | None, decode):
+    """``decode(data)`` of the entry stored under ``key``, or None: no key, nothing stored, or an entry
+    ``decode`` rejects by raising (damaged, or not what the key promised; then it is computed and
+    stored again by the caller)."""
+    data = load(key) if key is not None else None
+    if data is None:
+        return None
+    try:
+        return decode(data)
+    except Exception as exc:  # noqa: BLE001 - a damaged entry: computed again and rewritten
+        log.info("cache: unreadable entry %s (%s)", key[:12], exc)
+        return None
+
+
+def keep(key: str | None, value, encode) -> None:
+    """Store ``encode(value)`` under ``key`` (nothing without a key; a value that cannot be encoded is
+    logged and not stored: the caller keeps its answer)."""
+    if key is None:
+        return
+    try:
+        data = encode(value)
+    except Exception as exc:  # noqa: BLE001 - e.g. a value that does not pickle
+        log.info("cache: cannot store entry %s (%s)", key[:12], exc)
+        return
+    store(key, data)
+
+
+def remember(key: str | None, compute, encode, decode):
+    """``compute()`` through the cache: the stored value when :func:`fetch` finds one, else computed and
+    :func:`keep`-ed."""
+    value = fetch(key, decode)
+    if value is None:
+        value = compute()
+        keep(key, value, encode)
+    return value

@@ -255,40 +255,38 @@ def _outcome_key(family: Family, scene: Scene, retries: int, seed: int, screen: 
                         sorted(SEARCH_OPTIONS.items()), SEARCH_ROUNDS)
 
 
-def _cached(family: Family, key: str | None) -> Outcome | None:
-    """The stored outcome of ``key``, or None (none stored, or a damaged entry: then solved again)."""
-    data = cache.load(key) if key is not None else None
-    if data is None:
-        return None
-    try:
+def _decoder(family: Family):
+    """Reads a stored outcome of ``family`` (marked ``cached``); anything else is rejected."""
+    def decode(data: bytes) -> Outcome:
         oc = pickle.loads(data)
-        if isinstance(oc, Outcome) and oc.family == family.name:
-            return dataclasses.replace(oc, cached=True)
-    except Exception as exc:  # noqa: BLE001 - a damaged entry: solve again and rewrite it
-        log.info("cache: unreadable outcome of %s (%s)", family.name, exc)
-    return None
+        if not isinstance(oc, Outcome) or oc.family != family.name:
+            raise ValueError(f"not an outcome of {family.name}")
+        return dataclasses.replace(oc, cached=True)
+    return decode
+
+
+def _encode(oc: Outcome) -> bytes:
+    return pickle.dumps(oc, protocol=pickle.HIGHEST_PROTOCOL)
 
 
 def decide(family: Family, scene: Scene, retries: int = DEFAULT_RETRIES, seed: int = 0,
            screen: bool = True) -> Outcome:
     """One family's outcome in ``scene`` (module docstring), read from the on-disk cache when a run
     with the same inputs stored it (:mod:`sbopt.nlp.cache`), else computed and stored."""
-    key = _outcome_key(family, scene, retries, seed, screen)
-    oc = _cached(family, key)
-    if oc is not None:
-        return oc
+    return cache.remember(_outcome_key(family, scene, retries, seed, screen),
+                          lambda: _decide(family, scene, retries, seed, screen), _encode, _decoder(family))
+
+
+def _solve_and_keep(family: Family, scene: Scene, retries: int, seed: int, screen: bool, key: str | None) -> Outcome:
+    """A family whose stored outcome was looked for already (a miss): solved, then stored under ``key``."""
     oc = _decide(family, scene, retries, seed, screen)
-    if key is not None:
-        try:
-            cache.store(key, pickle.dumps(oc, protocol=pickle.HIGHEST_PROTOCOL))
-        except (pickle.PicklingError, TypeError, AttributeError) as exc:  # not storable: keep the answer
-            log.info("cache: cannot store the outcome of %s (%s)", family.name, exc)
+    cache.keep(key, oc, _encode)
     return oc
 
 
 def _task(args) -> Outcome:
-    spec, scene_dict, retries, seed, screen = args
-    return decide(family_from_spec(spec), Scene.from_dict(scene_dict), retries, seed, screen)
+    spec, scene_dict, retries, seed, screen, key = args
+    return _solve_and_keep(family_from_spec(spec), Scene.from_dict(scene_dict), retries, seed, screen, key)
 
 
 def solve_families(scene: Scene, families: Sequence[Family], workers: int | None = None, progress: bool = True,
@@ -307,8 +305,9 @@ def solve_families(scene: Scene, families: Sequence[Family], workers: int | None
 
         bar = tqdm(total=len(fams), desc="families", leave=False, file=sys.stderr)
     out: list[Outcome | None] = [None] * len(fams)
+    keys = [_outcome_key(fam, scene, retries, seed, screen) for fam in fams]
     for i, fam in enumerate(fams):  # the stored outcomes first: a repeated ranking starts no worker
-        out[i] = _cached(fam, _outcome_key(fam, scene, retries, seed, screen))
+        out[i] = cache.fetch(keys[i], _decoder(fam))
         if out[i] is not None and bar is not None:
             bar.update()
     specs = []
@@ -327,13 +326,13 @@ def solve_families(scene: Scene, families: Sequence[Family], workers: int | None
 
             ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
             with ProcessPoolExecutor(max_workers=min(workers, len(remote)), mp_context=ctx) as pool:
-                tasks = [(s, scene.to_dict(), retries, seed, screen) for _, s in remote]
+                tasks = [(s, scene.to_dict(), retries, seed, screen, keys[i]) for i, s in remote]
                 for (i, _), oc in zip(remote, pool.map(_task, tasks, chunksize=1)):
                     out[i] = oc
                     if bar is not None:
                         bar.update()
         for i in local:
-            out[i] = decide(fams[i], scene, retries, seed, screen)
+            out[i] = _solve_and_keep(fams[i], scene, retries, seed, screen, keys[i])
             if bar is not None:
                 bar.update()
     finally:
