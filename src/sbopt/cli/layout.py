@@ -21,6 +21,7 @@ import logging
 import math
 
 from sbopt.cli.validate import add_figure_args, integer, number, write_figure
+from sbopt.errors import InputError
 from sbopt.resources import check_memory
 
 __all__ = ["add_parser", "run", "estimate_memory"]
@@ -52,21 +53,16 @@ def add_parser(subparsers) -> None:
 
 
 def _finite(name: str, value, low: float, strict: bool) -> float:
-    from sbopt.layout.grid import LayoutInputError  # the layout modules (cvxpy) where used
-
     if value is None or not isinstance(value, (int, float)) or not math.isfinite(value) or (
         value <= low if strict else value < low
     ):
         rel = ">" if strict else ">="
-        raise LayoutInputError(f"{name} must be a finite number {rel} {low:g}, got {value!r}")
+        raise InputError(f"{name} must be a finite number {rel} {low:g}, got {value!r}")
     return float(value)
 
 
 def run(args) -> dict:
     """Run the layout search for parsed ``args`` and return the JSON dictionary."""
-    from sbopt.layout.grid import LayoutInputError
-    from sbopt.layout.lp import LayoutInfeasibleError
-    from sbopt.layout.search import layout_search
     from sbopt.scene import Scene
 
     aspect = _finite("--aspect", args.aspect, 0.0, True)
@@ -74,13 +70,17 @@ def run(args) -> dict:
     mu_w = _finite("--wall-friction", getattr(args, "wall_friction", 0.0), 0.0, False)
     nodes = list(args.nodes) if args.nodes is not None else []
     if len(nodes) != 2 or any(not isinstance(n, int) or n < 2 or n > 401 for n in nodes):
-        raise LayoutInputError(f"--nodes must be two integers NX NY in [2, 401], got {args.nodes!r}")
+        raise InputError(f"--nodes must be two integers NX NY in [2, 401], got {args.nodes!r}")
     rounds = getattr(args, "max_rounds", 50)
     if not isinstance(rounds, int) or rounds < 1:
-        raise LayoutInputError(f"--max-rounds must be an integer >= 1, got {rounds!r}")
+        raise InputError(f"--max-rounds must be an integer >= 1, got {rounds!r}")
     scene = Scene.from_aspect(aspect, mu, wall_friction=mu_w)
     check_memory(estimate_memory(tuple(nodes), bool(getattr(args, "full", False))),
                  f"layout --nodes {nodes[0]} {nodes[1]}", "use fewer --nodes")
+    # the layout modules (cvxpy, about 2 s to import) only now: bad input and a refused size answer at once
+    from sbopt.layout.lp import LayoutInfeasibleError
+    from sbopt.layout.search import layout_search
+
     try:
         result = layout_search(scene, tuple(nodes), full=bool(getattr(args, "full", False)),
                                max_rounds=rounds, solver=getattr(args, "solver", "HIGHS"))
