@@ -130,6 +130,22 @@ def test_steep_friction_is_not_realizable():
     assert ev.dissipation is None
 
 
+def test_skipping_the_least_violation_changes_nothing_else():
+    """``least_violation=False`` (the NLP driver's start) leaves ``violation`` None where the layout is
+    not realizable and every other field as the full evaluation gives it (second method: the full one)."""
+    sc = Scene.from_aspect(0.2, mu=0.5)
+    for bands in (diagonal(1.0, 0.2), x_pattern(1.0, 0.2)):
+        cfg = Configuration.from_bands(sc.box, bands)
+        full, lean = evaluate(sc, cfg), evaluate(sc, cfg, least_violation=False)
+        assert not full.realizable and full.violation > 0 and lean.violation is None
+        a, b = full.to_dict(), lean.to_dict()
+        a.pop("violation"), b.pop("violation")
+        assert a == b
+    sc = Scene.from_aspect(1.4, mu=0.3)  # realizable: both are the same evaluation
+    cfg = Configuration.from_bands(sc.box, x_pattern(1.0, 1.4))
+    assert evaluate(sc, cfg).to_dict() == evaluate(sc, cfg, least_violation=False).to_dict()
+
+
 def test_scaling_invariance():
     # e and s are dimensionless: scaling the box, sigma_xx and the strain rate changes nothing
     base = run(Scene.from_aspect(1.4, mu=0.3), lattice(1.0, 1.4, 2, 3, 0.4))

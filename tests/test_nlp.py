@@ -228,3 +228,16 @@ def test_breaking_check_does_not_evaluate_a_candidate_that_is_not_lower(monkeypa
     assert res.theta == pytest.approx([0.5], abs=1e-9)
     assert res.dissipation == pytest.approx(theory.diagonal_dissipation(a, mu), rel=1e-10)
     _check_against_evaluator(res, sc)
+
+
+def test_an_unmoved_start_that_is_not_realizable_keeps_its_least_violation():
+    """The driver's start evaluation skips the least violation; a result whose theta* is the start (no
+    parameters) still reports it, equal to the evaluator's own (second method: a full evaluation)."""
+    from sbopt.nlp.method import optimize
+
+    sc = Scene.from_aspect(0.2, mu=0.5)  # tan(beta) < mu: no band can slide
+    fam = diagonal()
+    res = optimize(fam, sc)
+    full = evaluate(sc, fam.configuration(fam.theta0, sc.box))
+    assert not res.check.realizable and res.check.violation == pytest.approx(full.violation, rel=1e-12)
+    assert full.violation > 0

@@ -142,7 +142,7 @@ def slip_signs(x: np.ndarray, tol: float) -> np.ndarray:
 
 
 def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAULT,
-             max_mechanisms: int = 4096) -> Evaluation:
+             max_mechanisms: int = 4096, least_violation: bool = True) -> Evaluation:
     """Evaluate ``config`` in ``scene`` (see the module docstring).
 
     Parameters
@@ -151,6 +151,9 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
         ``slip_sign`` for zero slips, ``balance`` for the force balance, ``roundoff`` for equal boxes
         and equal mechanisms; each relative to the box's velocity or force scale.
     max_mechanisms : cap on the slip-sign patterns examined when velocities are not unique.
+    least_violation : compute a layout's least violation when it is not realizable (an LP per
+        slip-sign pattern); False leaves ``violation`` None there, for a caller that does not read
+        it (the NLP driver's start, which needs only the mechanism).
     """
     tol = tolerances
     same = tol.roundoff * scene.box.size
@@ -195,15 +198,15 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
                      "slip-sign pattern(s) and kept the realizable mechanism of least dissipation")
     if best is None:
         v = patterns[0]
-        least_violation = min(
+        violation = None if not least_violation else float(min(
             least_violation_lp(system.matrix(), np.asarray(system.rhs, float) / fscale, layout, fscale)
-            for system, layout in unrealized)
+            for system, layout in unrealized))
         return Evaluation(True, False, kin.residual, kin.dof, velocities=v.reshape(-1, 2),
                           segment_slip=D @ v, contact_slip=W @ v, mechanisms_examined=len(patterns),
                           notes=tuple(notes + ["no balanced forces with N >= 0 inside the friction cones"]),
                           segment_signs=tuple(int(x) for x in slip_signs(D @ v, zero)),
                           contact_signs=tuple(int(x) for x in slip_signs(W @ v, zero)),
-                          **{**blank, "violation": float(least_violation)})
+                          **{**blank, "violation": violation})
     sol, v, layout, con_s, system = best
     determinate = is_determinate(system, layout)
     f = sol.forces

@@ -11,7 +11,9 @@ Within one face the balanced forces do no work on the free modes, so the
 dissipation depends only on the face, not on the point chosen in it.
 
 Faces are enumerated depth first, each partial pattern checked by a small LP
-(:mod:`sbopt.lp`, HiGHS) that maximises the margin of the strict inequalities.
+(:mod:`sbopt.lp`, HiGHS) that maximises the margin of the strict inequalities. A child whose
+new row the parent's optimal point keeps with at least the parent's margin has that point as its
+own optimum, so its LP is not run (about a third of the LPs of a ranking's evaluations).
 """
 
 from __future__ import annotations
@@ -92,13 +94,25 @@ class _MarginLP:
         h.addVars(m + 1, lower, upper)
         h.changeColCost(m, -1.0)
         self.h, self.m, self.signs = h, m, []
+        self.kept = 0  # pushes answered by the parent's point (no HiGHS run)
         # the LP layer's feasibility scale: max(1, |finite bounds|)
         self.tol = DEFAULT.lp_feasibility * max(1.0, bound, scale, float(np.max(np.abs(c), initial=0.0)))
 
-    def push(self, s: int):
-        """Add the row of sign ``s`` for the next hyperplane and return ``(t, margin)`` or None."""
+    def push(self, s: int, parent=None):
+        """Add the row of sign ``s`` for the next hyperplane and return ``(t, margin)`` or None.
+
+        ``parent``: the ``(t, margin)`` of the prefix without this row. When its point keeps the new
+        row with at least its margin, it is optimal for the longer prefix too (a row more can only
+        lower the largest margin, and that point keeps it), so it is the answer and HiGHS is not run.
+        """
         k, m, hp = len(self.signs), self.m, self.hp
         g, ck = self.G[k], self.c[k]
+        if parent is not None and s != 0 and s * (ck + float(np.dot(g, parent[0]))) >= parent[1]:
+            self.h.addRow(-hp.kHighsInf, s * ck, m + 1, np.arange(m + 1, dtype=np.int32),
+                          np.append(-s * np.asarray(g, float), 1.0))
+            self.signs.append(s)
+            self.kept += 1
+            return parent
         if s == 0:
             idx, val, lo, hi = np.arange(m, dtype=np.int32), np.asarray(g, float), -ck, -ck
         else:
@@ -119,15 +133,15 @@ class _MarginLP:
 
     def _holds(self, t, margin) -> bool:
         k = len(self.signs)
-        if not (np.all(np.isfinite(t)) and np.isfinite(margin)):
+        if not (np.isfinite(margin) and np.all(np.isfinite(t))):
+            return False
+        if not (margin <= self.scale + self.tol and np.max(np.abs(t), initial=0.0) <= self.bound + self.tol):
             return False
         r = self.c[:k] + self.G[:k] @ t
         sg = np.asarray(self.signs, float)
-        eq = sg == 0
-        ok_eq = np.all(np.abs(r[eq]) <= self.tol)
-        ok_in = np.all(sg[~eq] * r[~eq] - margin >= -self.tol)
-        return bool(ok_eq and ok_in and margin <= self.scale + self.tol
-                    and np.all(np.abs(t) <= self.bound + self.tol))
+        # equalities |r| <= tol; strict rows sign * r - margin >= -tol, i.e. -(sign * r - margin) <= tol
+        short = np.where(sg == 0, np.abs(r), -(sg * r - margin))
+        return bool(np.max(short, initial=-np.inf) <= self.tol)
 
     def pop(self) -> None:
         k = len(self.signs) - 1
@@ -201,26 +215,7 @@ def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096,
         return [v0]
     # identical hyperplanes (the segments of one straight band often share their slip) are one
     # hyperplane; proportional ones with the opposite orientation too
-    uniq, uniq_allowed = [], []
-    hyp = tolerances.hyperplane
-    for (g, c0), opts in zip(rows, allowed):
-        scale_ = np.linalg.norm(g)
-        gn, cn = g / scale_, c0 / scale_
-        for j, (h, d) in enumerate(uniq):
-            for sgn in (1.0, -1.0):
-                if np.allclose(sgn * gn, h, atol=hyp) and abs(sgn * cn - d) <= hyp * max(1.0, abs(d)):
-                    uniq_allowed[j] = tuple(o for o in uniq_allowed[j] if sgn * o in opts) or uniq_allowed[j]
-                    break
-            else:
-                continue
-            break
-        else:
-            uniq.append((gn, cn))
-            uniq_allowed.append(opts)
-    allowed = uniq_allowed
-    rows = uniq
-    G = np.array([r[0] for r in rows])
-    c = np.array([r[1] for r in rows])
+    G, c, allowed = _distinct_hyperplanes(rows, allowed, tolerances.hyperplane)
     scale = max(zero_tol * 1e9, np.max(np.abs(c)), TINY)
     bound = 1e3 * scale
     leaves: list[tuple[list[int], tuple]] = []  # (pattern, its margin LP's point and margin)
@@ -231,12 +226,12 @@ def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096,
         if len(leaves) >= max_patterns:
             return
         k = len(prefix)
-        if k == len(rows):
+        if k == len(allowed):
             leaves.append((list(prefix), r))
             return
         for s in allowed[k]:
             trial = prefix + [s]
-            rt = margin_lp.push(s)  # the margin LP of ``trial`` (as _feasible would solve it)
+            rt = margin_lp.push(s, r)  # the margin LP of ``trial`` (as _feasible would solve it)
             try:
                 if rt is None:
                     continue
@@ -259,3 +254,38 @@ def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096,
         t = _central(G, c, prefix, min(r[1], scale) / 2, bound)
         out.append(v0 + Z @ (r[0] if t is None else t))
     return out or [v0]
+
+
+def _distinct_hyperplanes(rows, allowed, hyp: float):
+    """The distinct hyperplanes among ``rows`` (``(g, c)``: ``c + g t = 0``), normalised, each with the
+    sign options of all the rows that are it, in the order of first appearance.
+
+    Two rows are one hyperplane when their normalised ``(g, c)`` agree, with the same or the opposite
+    orientation: ``g`` as by ``numpy.allclose(atol=hyp)`` and ``c`` to ``hyp`` relative. A row joins the first earlier hyperplane it matches, with its own orientation tried first.
+    """
+    uniq_g: list[np.ndarray] = []
+    uniq_c: list[float] = []
+    uniq_allowed: list[tuple] = []
+    for (g, c0), opts in zip(rows, allowed):
+        scale_ = np.linalg.norm(g)
+        gn, cn = g / scale_, c0 / scale_
+        j_match, sgn_match = None, 0.0
+        if uniq_g:
+            H = np.asarray(uniq_g)
+            d = np.asarray(uniq_c)
+            tol_c = hyp * np.maximum(1.0, np.abs(d))
+            # row by row numpy.allclose (all of isclose, its default rtol), for all earlier hyperplanes at once
+            ok = {sgn: np.all(np.isclose(sgn * gn, H, atol=hyp), axis=1) & (np.abs(sgn * cn - d) <= tol_c)
+                  for sgn in (1.0, -1.0)}
+            hits = np.flatnonzero(ok[1.0] | ok[-1.0])
+            if hits.size:
+                j_match = int(hits[0])
+                sgn_match = 1.0 if ok[1.0][j_match] else -1.0
+        if j_match is None:
+            uniq_g.append(gn)
+            uniq_c.append(cn)
+            uniq_allowed.append(opts)
+        else:
+            j = j_match
+            uniq_allowed[j] = tuple(o for o in uniq_allowed[j] if sgn_match * o in opts) or uniq_allowed[j]
+    return np.array(uniq_g), np.array(uniq_c), uniq_allowed

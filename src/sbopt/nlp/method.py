@@ -252,7 +252,8 @@ class FamilySolver:
         box = scene.box
         th1 = np.asarray(th0, float) if red is None or not fam.n_params else red.expand(red.restrict(th0))
         reference = fam.configuration(th1, box)
-        ev = evaluate(scene, reference, self.tol)
+        # the start needs the mechanism, not how far from realizable it is (see _rebuild)
+        ev = evaluate(scene, reference, self.tol, least_violation=False)
         if not ev.admissible and fam.n_params and (red is None or red.n_free):
             # project onto the admissible parameters only when the start is not admissible: an
             # admissible start is its own projection, and moving it by the solver's 1e-10 splits
@@ -261,7 +262,7 @@ class FamilySolver:
             if not ok:
                 raise RuntimeError(f"{fam.name}: no admissible parameters near the start")
             reference = fam.configuration(th1, box)
-            ev = evaluate(scene, reference, self.tol)
+            ev = evaluate(scene, reference, self.tol, least_violation=False)
         if not ev.admissible:
             raise RuntimeError(f"{fam.name}: not kinematically admissible")
         mech, x0, notes = self._start(scene, reference, ev, th1, red)
@@ -331,7 +332,10 @@ class FamilySolver:
         answer is that evaluation: building and evaluating it again would repeat the same computation.
         """
         if start is not None and np.array_equal(theta, start[0]):
-            return reference, True, None if lean else start[1]
+            ev = start[1]
+            if not lean and ev.admissible and not ev.realizable and ev.violation is None:
+                ev = evaluate(scene, reference, self.tol)  # the start skipped its least violation
+            return reference, True, None if lean else ev
         cfg, preserved, check = None, False, None
         try:
             cfg = self.family.configuration(theta, scene.box)

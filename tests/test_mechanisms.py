@@ -1,0 +1,101 @@
+"""The slip-sign faces of :func:`sbopt.mechanisms.sign_patterns` against two independent sources:
+
+- Buck's and Zaslavsky's counts of the regions of an arrangement of hyperplanes in general
+  position: ``sum_{i<=d} C(n, i)`` for n affine hyperplanes in R^d, and ``2 sum_{i<d} C(n - 1, i)``
+  for n central ones;
+- a brute force that tests every sign vector with its own margin LP, solved from scratch
+  (``mechanisms._feasible`` through the LP layer: no warm start, no shortcut from a parent's point).
+"""
+
+from __future__ import annotations
+
+import itertools
+from math import comb
+
+import numpy as np
+import pytest
+
+from sbopt.mechanisms import _feasible, sign_patterns
+
+ZERO = 1e-12
+
+
+def _affine(rng, n, d):
+    """``slip = A t + b`` as ``D (v0 + Z t)``: v = (t, 1), so that the hyperplanes need not meet."""
+    A, b = rng.standard_normal((n, d)), rng.standard_normal(n)
+    D = np.hstack([A, b[:, None]])
+    Z = np.vstack([np.eye(d), np.zeros((1, d))])
+    v0 = np.zeros(d + 1)
+    v0[-1] = 1.0
+    return v0, Z, D
+
+
+def _faces(vs, D, W):
+    """The sign vector of each returned velocity field (its band slips and wall slips)."""
+    out = []
+    for v in vs:
+        s = np.concatenate([D @ v, W @ v])
+        out.append(tuple(int(x) for x in np.where(np.abs(s) <= 1e-9, 0, np.sign(s))))
+    return sorted(out)
+
+
+def _brute_force(v0, Z, D, W):
+    """Every sign vector (+-1 per band row, +-1 or 0 per wall row) whose margin LP is feasible with a
+    margin above the zero tolerance, each solved from scratch."""
+    G = np.vstack([D @ Z, W @ Z])
+    c = np.concatenate([D @ v0, W @ v0])
+    norms = np.linalg.norm(G, axis=1)
+    G, c = G / norms[:, None], c / norms
+    scale = max(ZERO * 1e9, float(np.max(np.abs(c))))
+    found = []
+    options = [(1, -1)] * D.shape[0] + [(1, 0, -1)] * W.shape[0]
+    for signs in itertools.product(*options):
+        r = _feasible(G, c, list(signs), 1e3 * scale, scale)
+        if r is not None and (r[1] > ZERO or not any(signs)):
+            found.append(tuple(signs))
+    return sorted(found)
+
+
+@pytest.mark.parametrize("n, d, seed", [(4, 2, 0), (6, 2, 1), (6, 3, 2), (7, 3, 3)])
+def test_affine_general_position_has_bucks_number_of_regions(n, d, seed):
+    v0, Z, D = _affine(np.random.default_rng(seed), n, d)
+    vs = sign_patterns(v0, Z, D, np.zeros((0, D.shape[1])), ZERO)
+    assert len(vs) == sum(comb(n, i) for i in range(d + 1))  # Buck (1943)
+    assert len(set(_faces(vs, D, np.zeros((0, D.shape[1]))))) == len(vs)
+
+
+@pytest.mark.parametrize("n, d, seed", [(4, 2, 4), (5, 3, 5), (6, 3, 6)])
+def test_central_general_position_has_zaslavskys_number_of_regions(n, d, seed):
+    D = np.random.default_rng(seed).standard_normal((n, d))
+    vs = sign_patterns(np.zeros(d), np.eye(d), D, np.zeros((0, d)), ZERO)
+    assert len(vs) == 2 * sum(comb(n - 1, i) for i in range(d))
+
+
+@pytest.mark.parametrize("seed", [7, 8, 9])
+def test_faces_with_wall_rows_match_a_brute_force_over_every_sign_vector(seed):
+    rng = np.random.default_rng(seed)
+    v0, Z, D = _affine(rng, 4, 2)
+    W = np.hstack([rng.standard_normal((2, 2)), rng.standard_normal((2, 1))])
+    vs = sign_patterns(v0, Z, D, W, ZERO)
+    assert _faces(vs, D, W) == _brute_force(v0, Z, D, W)
+
+
+def test_repeated_and_opposite_hyperplanes_count_once():
+    rng = np.random.default_rng(10)
+    v0, Z, D = _affine(rng, 4, 2)
+    # the same hyperplanes again, scaled and with the opposite orientation
+    D2 = np.vstack([D, 2.5 * D[:2], -0.5 * D[2:]])
+    W0 = np.zeros((0, D.shape[1]))
+    vs, vs2 = sign_patterns(v0, Z, D, W0, ZERO), sign_patterns(v0, Z, D2, W0, ZERO)
+    assert len(vs2) == len(vs) == sum(comb(4, i) for i in range(3))
+    assert _faces(vs2, D, W0) == _faces(vs, D, W0)
+
+
+def test_mirror_image_of_an_arrangement_has_mirrored_faces():
+    """Reflecting t -> -t maps faces to faces with the same sign vectors (invariance)."""
+    rng = np.random.default_rng(11)
+    v0, Z, D = _affine(rng, 6, 3)
+    W0 = np.zeros((0, D.shape[1]))
+    vs = sign_patterns(v0, Z, D, W0, ZERO)
+    vm = sign_patterns(v0, -Z, D, W0, ZERO)
+    assert _faces(vs, D, W0) == _faces(vm, D, W0)
