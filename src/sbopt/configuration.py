@@ -148,6 +148,11 @@ class Topology:
     segments: tuple[tuple[int, int], ...]
 
 
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
 @dataclass(frozen=True)
 class Configuration:
     """A validated band layout in a box. Build it with :meth:`from_bands`."""
@@ -217,25 +222,27 @@ class Configuration:
             tuple((s.a, s.b) for s in self.segments),
         )
 
-    @property
+    # per-segment arrays, computed once per (immutable) configuration and returned read-only: the
+    # evaluator asks for them once per slip-sign mechanism, the NLP builder once per segment
+    @cached_property
     def normals(self) -> np.ndarray:
-        return np.array([s.normal for s in self.segments]).reshape(-1, 2)
+        return _frozen(np.array([s.normal for s in self.segments]).reshape(-1, 2))
 
-    @property
+    @cached_property
     def tangents(self) -> np.ndarray:
-        return np.array([s.tangent for s in self.segments]).reshape(-1, 2)
+        return _frozen(np.array([s.tangent for s in self.segments]).reshape(-1, 2))
 
-    @property
+    @cached_property
     def lengths(self) -> np.ndarray:
-        return np.array([s.length for s in self.segments])
+        return _frozen(np.array([s.length for s in self.segments]))
 
-    @property
+    @cached_property
     def contact_lengths(self) -> np.ndarray:
-        return np.array([c.length for c in self.contacts])
+        return _frozen(np.array([c.length for c in self.contacts]))
 
-    @property
+    @cached_property
     def angles(self) -> np.ndarray:
-        return np.array([s.alpha for s in self.segments])
+        return _frozen(np.array([s.alpha for s in self.segments]))
 
     @cached_property
     def graph(self) -> nx.MultiGraph:

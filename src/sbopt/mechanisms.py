@@ -94,7 +94,6 @@ class _MarginLP:
         h.addVars(m + 1, lower, upper)
         h.changeColCost(m, -1.0)
         self.h, self.m, self.signs = h, m, []
-        self.kept = 0  # pushes answered by the parent's point (no HiGHS run)
         # the LP layer's feasibility scale: max(1, |finite bounds|)
         self.tol = DEFAULT.lp_feasibility * max(1.0, bound, scale, float(np.max(np.abs(c), initial=0.0)))
 
@@ -111,7 +110,6 @@ class _MarginLP:
             self.h.addRow(-hp.kHighsInf, s * ck, m + 1, np.arange(m + 1, dtype=np.int32),
                           np.append(-s * np.asarray(g, float), 1.0))
             self.signs.append(s)
-            self.kept += 1
             return parent
         if s == 0:
             idx, val, lo, hi = np.arange(m, dtype=np.int32), np.asarray(g, float), -ck, -ck
@@ -261,7 +259,8 @@ def _distinct_hyperplanes(rows, allowed, hyp: float):
     sign options of all the rows that are it, in the order of first appearance.
 
     Two rows are one hyperplane when their normalised ``(g, c)`` agree, with the same or the opposite
-    orientation: ``g`` as by ``numpy.allclose(atol=hyp)`` and ``c`` to ``hyp`` relative. A row joins the first earlier hyperplane it matches, with its own orientation tried first.
+    orientation: ``g`` as by ``numpy.allclose(atol=hyp)`` and ``c`` to ``hyp`` relative. A row joins
+    the first earlier hyperplane it matches, with its own orientation tried first.
     """
     uniq_g: list[np.ndarray] = []
     uniq_c: list[float] = []
