@@ -9,6 +9,7 @@ measured memory (that lives with the measurements in the modules' docstrings).
 from __future__ import annotations
 
 import json
+import re
 import time
 from pathlib import Path
 
@@ -21,14 +22,17 @@ from sbopt.resources import check_memory, memory_limit, parse_memory
 DUMP = Path(__file__).parent / "data" / "lammps_excerpt.dump"
 
 
-def _refused(argv, capsys, hint: str) -> None:
+def _refused(argv, capsys, hint: str) -> str:
     t0 = time.perf_counter()
     code = main([str(a) for a in argv])
     elapsed = time.perf_counter() - t0
     out, err = capsys.readouterr()
     assert code == 2 and out == ""
     assert len(err.strip().splitlines()) == 1 and "memory limit" in err and hint in err and "--max-memory" in err
+    # one unit system in every refusal: binary (KiB, MiB, GiB), as --max-memory reads them
+    assert not re.search(r"\d (kB|KB|MB|GB|TB)\b", err), err
     assert elapsed < 5.0, elapsed
+    return err
 
 
 def test_layout_401_nodes_refused(capsys):
@@ -50,9 +54,10 @@ def test_detect_tiny_kernel_refused(capsys):
 
 
 def test_detect_honours_max_memory(capsys):
-    # the excerpt at its default kernel needs a few MB: refused under a 1 kB limit, by the same guard
-    _refused(["--max-memory", "1K", "detect", DUMP, "--segment", "6", "--kernel", "1.5", "--no-progress"], capsys,
-             "--kernel")
+    # the excerpt at its default kernel needs a few MB: refused under a 1 KiB limit, by the same guard
+    err = _refused(["--max-memory", "1K", "detect", DUMP, "--segment", "6", "--kernel", "1.5", "--no-progress"],
+                   capsys, "--kernel")
+    assert "(1.0 KiB, --max-memory" in err
 
 
 def test_max_memory_lowers_the_limit(capsys):

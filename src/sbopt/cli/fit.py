@@ -24,7 +24,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("file", help="CSV: aspect, stress_ratio, optional stress_ratio_err; '#' lines are comments")
     p.add_argument("--model", type=model_name, required=True, metavar="{x,incomplete-x,constant}",
-                   help="x, incomplete-x or constant")
+                   help="the curve fitted: the X (fits mu), the incomplete X with frictional walls (mu and "
+                        "mu_w) or a constant stress ratio")
     p.add_argument("--errors", metavar="COLUMN", default=None,
                    help="column of measured error bars of the stress ratio (default: stress_ratio_err if present); "
                         "with error bars the fit reports chi^2, dof, reduced chi^2 and p, and warns when rejected")

@@ -11,7 +11,7 @@ Examples
 >>> check_bytes(10**18, "--spacing")  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
-sbopt.errors.ResourceError: --spacing: the estimated memory (1000000000.0 GB) exceeds the memory limit ...
+sbopt.errors.ResourceError: --spacing: the estimated memory (9.09e+05 TiB) exceeds the memory limit ...
 """
 
 from __future__ import annotations
@@ -42,13 +42,13 @@ def check_bytes(n_bytes: float, what: str, hint: str = "") -> None:
     """Raise :class:`sbopt.errors.ResourceError` (an ``InputError``) if ``n_bytes`` exceeds the memory
     limit: half the available memory, or the package's limit (:func:`sbopt.resources.current_limit`,
     the command line's ``--max-memory``) when that is lower."""
-    from sbopt.resources import current_limit
+    from sbopt.resources import current_limit, format_bytes
 
     half = 0.5 * available_bytes()
     limit = min(half, current_limit())
     if n_bytes > limit:
         which = "half the available memory" if limit == half else "--max-memory or its default"
         raise ResourceError(
-            f"{what}: the estimated memory ({n_bytes / 1e9:.1f} GB) exceeds the memory limit "
-            f"({limit / 1e9:.1f} GB, {which}){'; ' + hint if hint else ''}; or raise the limit with --max-memory"
+            f"{what}: the estimated memory ({format_bytes(n_bytes)}) exceeds the memory limit "
+            f"({format_bytes(limit)}, {which}){'; ' + hint if hint else ''}; or raise the limit with --max-memory"
         )
