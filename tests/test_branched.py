@@ -93,6 +93,21 @@ def test_branched_optimum_meets_the_issue_bounds(aspect, name, bound):
         assert ev.stress_ratio < float(theory.x_stress_ratio(aspect, MU)) - 1e-3
 
 
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="since 380d7e1 (no presolve on small LPs) the NLP of double-half-x at "
+                   "tan(beta) = 0.7 ends at e = 0.75458 instead of the X's (docs/frictional-optimum.md)")
+def test_double_half_x_at_aspect_0_7_reaches_the_x():
+    """A recorded regression of one template's local optimum. On 2026-12-15 (commit 21b5c83) the NLP
+    brought this template to the X: e = 0.71042194094, within 1.2e-11 of the X's e. The X's value is the
+    paper's closed form, `theory.x_stress_ratio`, 1.710422 here. So the family's minimum within its
+    bounds is at most that value. Today the NLP stops at a higher local optimum. That changes no
+    ranking, because x-half-x is below both."""
+    sc = frictional(0.7)
+    res = FamilySolver(branched_family("double-half-x")).solve(sc)
+    assert res.success
+    assert res.stress_ratio <= float(theory.x_stress_ratio(0.7, MU)) + 1e-8
+
+
 def test_in_the_paper_space_only_the_x_has_no_wall_slip():
     """The paper's statement, within its class (the EVALUATOR at each ranked configuration's bands,
     tan(beta) = 0.7, lattices up to 2 x 2 and paths up to 2 reflections): every configuration but the X
