@@ -99,3 +99,16 @@ def test_mirror_image_of_an_arrangement_has_mirrored_faces():
     vs = sign_patterns(v0, Z, D, W0, ZERO)
     vm = sign_patterns(v0, -Z, D, W0, ZERO)
     assert _faces(vs, D, W0) == _faces(vm, D, W0)
+
+
+def test_a_wall_row_on_a_band_hyperplane_with_the_opposite_orientation_is_merged():
+    """A wall contact whose slip is -2 times a band's: one hyperplane, whose options are the band's (a
+    band slips, so the wall's 0 is not a face). Checked by the brute force over every sign vector of
+    the unmerged rows, and by the faces of the bands alone with the wall's sign the opposite of band 0's."""
+    rng = np.random.default_rng(12)
+    v0, Z, D = _affine(rng, 4, 2)
+    W = -2.0 * D[:1]
+    vs = sign_patterns(v0, Z, D, W, ZERO)
+    assert _faces(vs, D, W) == _brute_force(v0, Z, D, W)
+    alone = _faces(sign_patterns(v0, Z, D, np.zeros((0, D.shape[1])), ZERO), D, np.zeros((0, D.shape[1])))
+    assert _faces(vs, D, W) == sorted(f + (-f[0],) for f in alone)
