@@ -106,11 +106,6 @@ class _MarginLP:
         """
         k, m, hp = len(self.signs), self.m, self.hp
         g, ck = self.G[k], self.c[k]
-        if parent is not None and s != 0 and s * (ck + float(np.dot(g, parent[0]))) >= parent[1]:
-            self.h.addRow(-hp.kHighsInf, s * ck, m + 1, np.arange(m + 1, dtype=np.int32),
-                          np.append(-s * np.asarray(g, float), 1.0))
-            self.signs.append(s)
-            return parent
         if s == 0:
             idx, val, lo, hi = np.arange(m, dtype=np.int32), np.asarray(g, float), -ck, -ck
         else:
@@ -118,6 +113,8 @@ class _MarginLP:
             val, lo, hi = np.append(-s * np.asarray(g, float), 1.0), -hp.kHighsInf, s * ck
         self.h.addRow(lo, hi, len(idx), idx, val)
         self.signs.append(s)
+        if parent is not None and s != 0 and s * (ck + float(np.dot(g, parent[0]))) >= parent[1]:
+            return parent
         self.h.run()
         st = self.h.getModelStatus()
         if st == hp.HighsModelStatus.kInfeasible:
@@ -285,6 +282,6 @@ def _distinct_hyperplanes(rows, allowed, hyp: float):
             uniq_c.append(cn)
             uniq_allowed.append(opts)
         else:
-            j = j_match
-            uniq_allowed[j] = tuple(o for o in uniq_allowed[j] if sgn_match * o in opts) or uniq_allowed[j]
+            merged = tuple(o for o in uniq_allowed[j_match] if sgn_match * o in opts)
+            uniq_allowed[j_match] = merged or uniq_allowed[j_match]
     return np.array(uniq_g), np.array(uniq_c), uniq_allowed
