@@ -93,15 +93,20 @@ def test_branched_optimum_meets_the_issue_bounds(aspect, name, bound):
         assert ev.stress_ratio < float(theory.x_stress_ratio(aspect, MU)) - 1e-3
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="since 380d7e1 (no presolve on small LPs) the NLP of double-half-x at "
-                   "tan(beta) = 0.7 ends at e = 0.75458 instead of the X's (docs/frictional-optimum.md)")
-def test_double_half_x_at_aspect_0_7_reaches_the_x():
-    """A recorded regression of one template's local optimum. On 2026-12-15 (commit 21b5c83) the NLP
+@pytest.mark.parametrize("presolve", ["off on small LPs", "on every LP"])
+def test_double_half_x_at_aspect_0_7_reaches_the_x(presolve, monkeypatch):
+    """A regression of one template's local optimum, and its fix. On 2026-12-15 (commit 21b5c83) the NLP
     brought this template to the X: e = 0.71042194094, within 1.2e-11 of the X's e. The X's value is the
-    paper's closed form, `theory.x_stress_ratio`, 1.710422 here. So the family's minimum within its
-    bounds is at most that value. Today the NLP stops at a higher local optimum. That changes no
-    ranking, because x-half-x is below both."""
+    paper's closed form, `theory.x_stress_ratio`, 1.710422 here, so the family's minimum within its
+    bounds is at most that value. After 380d7e1 (no HiGHS presolve on small LPs) the NLP stopped at
+    e = 0.75458: the start is statically indeterminate, and the NLP started from whichever optimal
+    vertex of the statics LP HiGHS returned. The evaluator now reports the least-norm point of that
+    face, which does not depend on the LP solver. SECOND METHOD for that independence: HiGHS with
+    presolve on every LP (``sbopt.lp.SMALL_LP = 0``, the setting before 380d7e1) reaches the same value."""
+    import sbopt.lp
+
+    if presolve == "on every LP":
+        monkeypatch.setattr(sbopt.lp, "SMALL_LP", 0)
     sc = frictional(0.7)
     res = FamilySolver(branched_family("double-half-x")).solve(sc)
     assert res.success

@@ -200,3 +200,38 @@ def test_static_friction_stays_in_its_cone_on_every_contact(aspect, width):
         T, N = np.abs(ev.contact_friction), ev.contact_normal_force
         assert np.all(T <= 0.3 * N + 1e-9 * sc.sigma_xx * sc.box.size)
     assert checked > 0
+
+
+def _forces_by_midpoint(scene, bands):
+    cfg = Configuration.from_bands(scene.box, bands)
+    ev = evaluate(scene, cfg)
+    return ev, {(round((s.p[0] + s.q[0]) / 2, 9), round((s.p[1] + s.q[1]) / 2, 9)): N
+                for s, N in zip(cfg.segments, ev.segment_force)}
+
+
+@pytest.mark.parametrize("aspect", [0.6, 1.0, 1.6])
+@pytest.mark.parametrize("shape", ["x", "lattice 2x2"])
+def test_indeterminate_forces_are_invariant_under_the_box_symmetries_and_relabelling(aspect, shape):
+    """With frictional walls the X and the 2x2 lattice are statically indeterminate: a face of forces
+    has the least sigma_yy. INVARIANCE: the evaluator reports that face's least-norm point, which is
+    unique, so the mirror images and the half turn of the layout carry the mirrored forces, and listing
+    the bands in another order changes nothing (a simplex vertex of the face broke the X's mirror
+    symmetry by 7 to 27 %, measured before the least-norm point)."""
+    from sbopt.box import transform_point
+    from sbopt.families.symmetry import transform_bands
+
+    sc = Scene.from_aspect(aspect, 0.226, wall_friction=0.12)
+    Lx, Ly = sc.box.width, sc.box.height
+    bands = x_pattern(Lx, Ly) if shape == "x" else lattice(Lx, Ly, 2, 2)
+    ev, forces = _forces_by_midpoint(sc, bands)
+    assert ev.realizable and ev.statically_determinate is False
+    scale = max(forces.values())
+    for transform in ("mirror_x", "mirror_y", "half_turn"):
+        ev_t, forces_t = _forces_by_midpoint(sc, transform_bands(transform, bands, Lx, Ly))
+        assert ev_t.dissipation == pytest.approx(ev.dissipation, rel=1e-9)
+        for (mx, my), N in forces.items():
+            px, py = transform_point(transform, mx, my, Lx, Ly)
+            assert forces_t[(round(px, 9), round(py, 9))] == pytest.approx(N, abs=1e-9 * scale)
+    _, forces_r = _forces_by_midpoint(sc, bands[::-1])
+    for key, N in forces.items():
+        assert forces_r[key] == pytest.approx(N, abs=1e-9 * scale)

@@ -83,3 +83,47 @@ def test_importing_the_evaluator_does_not_import_cvxpy():
     out = subprocess.run([sys.executable, "-c", "import sbopt.ranking, sys; print('cvxpy' in sys.modules)"],
                          capture_output=True, text=True, check=True).stdout.strip()
     assert out == "False"
+
+
+def test_least_norm_point_of_a_known_optimal_face():
+    """DERIVATION: min x0 + x1 + x2 s.t. x0 + x1 + x2 >= 3, x >= 0 has the optimal face
+    {x >= 0, sum x = 3}; its point nearest the origin is (1, 1, 1). min x0 s.t. x0 + x1 >= 1,
+    x1 <= 2, x >= 0: the face is x0 = 0, 1 <= x1 <= 2, nearest the origin at (0, 1)."""
+    inf = np.inf
+    lp3 = lpmod.LP(np.ones(3), np.ones((1, 3)), np.array([3.0]), np.array([inf]), np.zeros(3), np.full(3, inf))
+    lp2 = lpmod.LP(np.array([1.0, 0.0]), np.array([[1.0, 1.0]]), np.array([1.0]), np.array([inf]), np.zeros(2),
+                   np.array([inf, 2.0]))
+    for backend in sorted(lpmod.BACKENDS):
+        r3 = lpmod.least_norm(lp3, 3.0, backends=(backend,))
+        r2 = lpmod.least_norm(lp2, 0.0, backends=(backend,))
+        assert r3.status == r2.status == "optimal"
+        np.testing.assert_allclose(r3.x, [1.0, 1.0, 1.0], atol=1e-6)
+        np.testing.assert_allclose(r2.x, [0.0, 1.0], atol=1e-6)
+
+
+def test_least_norm_on_the_reference_lps_agrees_across_backends_and_column_orders():
+    """The least-norm point of an LP's optimal face is unique (a strictly convex QP), so it does not
+    depend on the solver or on the order of the unknowns, where a simplex vertex may. SECOND METHOD:
+    Clarabel (the default) against HiGHS's QP solver where HiGHS answers, and Clarabel on the LP with
+    its columns reversed. Every answer lies on the optimal face: its cost is linprog's optimum (the
+    module's second method above) to the face's slack."""
+    checked = by_highs = 0
+    for lp in _stored():
+        ref = _linprog(lp)
+        if ref.status != 0:
+            continue
+        scale = max(1.0, abs(ref.fun))
+        cl = lpmod.least_norm(lp, ref.fun)
+        rev = lpmod.LP(lp.c[::-1], lp.A[:, ::-1], lp.row_lower, lp.row_upper, lp.col_lower[::-1], lp.col_upper[::-1])
+        cr = lpmod.least_norm(rev, ref.fun)
+        assert cl.status == cr.status == "optimal" and cl.backend == "clarabel"
+        assert abs(float(lp.c @ cl.x) - ref.fun) <= 1e-8 * scale
+        assert lp.violation(cl.x) <= 1e-8 * max(1.0, np.abs(lp.row_upper[np.isfinite(lp.row_upper)]).max(initial=1.0))
+        size = max(1.0, float(np.abs(cl.x).max()))
+        assert np.abs(cl.x - cr.x[::-1]).max() <= 1e-8 * size
+        hi = lpmod.least_norm(lp, ref.fun, backends=("highs",))
+        if hi.status == "optimal":
+            assert np.abs(hi.x - cl.x).max() <= 1e-6 * size
+            by_highs += 1
+        checked += 1
+    assert checked > 30 and by_highs > 20

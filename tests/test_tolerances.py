@@ -41,6 +41,7 @@ ALLOWED = {
     ("lp.py", "1e-9"): 1,  # Backend.feas_tol of HiGHS: the accuracy the solver declares, not sbopt's threshold
     ("lp.py", "1e-7"): 2,  # Backend.feas_tol of Clarabel: likewise; and HiGHS's default feasibility, restored
     ("lp.py", "1e-10"): 1,  # TIGHT_FEASIBILITY: HiGHS's feasibility options on its second try (a solver option)
+    ("lp.py", "1e-12"): 1,  # CLARABEL_TOL: Clarabel's tolerances for a least-norm point (a solver option)
     # weights, steps and start points
     ("nlp/projection.py", "1e-10"): 1,  # VELOCITY_WEIGHT: a regularisation weight in the objective
     ("ranking.py", "1e-2"): 1,  # flat_parameters' step delta (a probe distance, not a tolerance)

@@ -32,7 +32,7 @@ from sbopt.configuration import Configuration, centroid
 from sbopt.kinematics import kinematic_system, slip_system, solve_kinematics, wall_slip_system
 from sbopt.mechanisms import sign_patterns
 from sbopt.scene import COMPRESSING_WALLS, Scene
-from sbopt.statics import is_determinate, realize, statics_system
+from sbopt.statics import is_determinate, least_norm_forces, realize, statics_system
 from sbopt.statics import least_violation as least_violation_lp
 from sbopt.tolerances import DEFAULT, Tolerances
 
@@ -209,6 +209,12 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
                           **{**blank, "violation": violation})
     sol, v, layout, con_s, system = best
     determinate = is_determinate(system, layout)
+    if not determinate:  # a face of optimal forces: report its least-norm point, not the LP's vertex
+        canon = least_norm_forces(system, layout, fscale, sol, tol.balance)
+        if canon is None:
+            notes.append("the least-norm point of the optimal forces was not found; reported an LP vertex")
+        else:
+            sol = canon
     f = sol.forces
     slip = D @ v
     wslip = W @ v
@@ -236,7 +242,8 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
     F = sum(Ncon[c] for c, (_, w) in enumerate(topo.contacts) if w in COMPRESSING_WALLS)
     sigma_yy = F / (2 * scene.box.width)
     if not determinate:
-        notes.append("forces not unique (statically indeterminate); reported the balanced forces of least dissipation")
+        notes.append("forces not unique (statically indeterminate); reported the balanced forces of least "
+                     "dissipation, and of those the least-norm ones")
     return Evaluation(
         admissible=True, realizable=True, kinematic_residual=kin.residual, kinematic_dof=kin.dof,
         violation=0.0, dissipation=e, dissipation_rate=edot, stress_ratio=sigma_yy / scene.sigma_xx,

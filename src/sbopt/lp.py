@@ -43,7 +43,7 @@ import numpy as np
 
 from sbopt.tolerances import DEFAULT as TOLERANCES
 
-__all__ = ["LP", "LPResult", "Backend", "BACKENDS", "solve", "DEFAULT_BACKENDS"]
+__all__ = ["LP", "LPResult", "Backend", "BACKENDS", "solve", "least_norm", "DEFAULT_BACKENDS"]
 
 log = logging.getLogger("sbopt")
 
@@ -158,12 +158,28 @@ def _instance(hp):
 #: (HiGHS's default is 1e-7, scaled; measured on an 8x8/6 mirror pair's 525-face evaluations: 123 such
 #: answers, each re-solved to a violation below 1e-13 relative, instead of by Clarabel at 76 ms each).
 TIGHT_FEASIBILITY = 1e-10
+#: Clarabel's gap and feasibility tolerances for a least-norm point (its defaults are 1e-8): a solver
+#: option, tight so that the active set read from its answer is the QP's.
+CLARABEL_TOL = 1e-12
 
 
 def _highs(lp: LP, tight: bool = False) -> LPResult:
     import highspy as hp
 
     _silence_banner()
+    m, n = lp.shape
+    h = _instance(hp)
+    # presolve costs more than it saves on the small LPs of the slip-sign enumeration and the statics
+    # (measured: a 861-mechanism evaluation 6.5 s with it, 4.6 s without, the same e to 4e-16)
+    h.setOptionValue("presolve", "off" if m * n <= SMALL_LP and not tight else "choose")
+    feas = TIGHT_FEASIBILITY if tight else 1e-7  # 1e-7: HiGHS's default (the instance is reused)
+    h.setOptionValue("primal_feasibility_tolerance", feas)
+    h.setOptionValue("dual_feasibility_tolerance", feas)
+    return _highs_run(h, hp, _highs_lp(hp, lp), lp)
+
+
+def _highs_lp(hp, lp: LP):
+    """``lp`` as a ``highspy.HighsLp`` (column-wise matrix, infinite bounds as HiGHS's infinity)."""
     m, n = lp.shape
     inf = hp.kHighsInf
 
@@ -173,13 +189,6 @@ def _highs(lp: LP, tight: bool = False) -> LPResult:
         a[np.isneginf(a)] = -inf
         return a
 
-    h = _instance(hp)
-    # presolve costs more than it saves on the small LPs of the slip-sign enumeration and the statics
-    # (measured: a 861-mechanism evaluation 6.5 s with it, 4.6 s without, the same e to 4e-16)
-    h.setOptionValue("presolve", "off" if m * n <= SMALL_LP and not tight else "choose")
-    feas = TIGHT_FEASIBILITY if tight else 1e-7  # 1e-7: HiGHS's default (the instance is reused)
-    h.setOptionValue("primal_feasibility_tolerance", feas)
-    h.setOptionValue("dual_feasibility_tolerance", feas)
     model = hp.HighsLp()
     model.num_col_, model.num_row_ = n, m
     model.col_cost_ = np.asarray(lp.c, float)
@@ -192,6 +201,12 @@ def _highs(lp: LP, tight: bool = False) -> LPResult:
     model.a_matrix_.start_ = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
     model.a_matrix_.index_ = np.nonzero(nz)[1].astype(np.int32)
     model.a_matrix_.value_ = A.T[nz]
+    return model
+
+
+def _highs_run(h, hp, model, lp: LP) -> LPResult:
+    """Pass ``model`` (a ``HighsLp`` or ``HighsModel``) to ``h``, run it, and read the verdict; the
+    objective reported is ``lp.c x``."""
     if h.passModel(model) == hp.HighsStatus.kError:
         return LPResult("error", backend="highs", message="HiGHS refused the model")
     try:
@@ -274,4 +289,118 @@ def solve(lp: LP, backends: tuple[str, ...] = DEFAULT_BACKENDS, feas_tol: float 
             if res.status != "error":
                 return res
             messages.append(res.message)
+    return LPResult("error", message="; ".join(messages))
+
+
+def _highs_least_norm(lp: LP) -> LPResult:
+    """``min |x|^2`` over the points of ``lp`` by HiGHS's QP solver (tight feasibility tolerances)."""
+    import highspy as hp
+
+    _silence_banner()
+    n = lp.shape[1]
+    h = _instance(hp)
+    h.setOptionValue("presolve", "choose")
+    h.setOptionValue("primal_feasibility_tolerance", TIGHT_FEASIBILITY)
+    h.setOptionValue("dual_feasibility_tolerance", TIGHT_FEASIBILITY)
+    model = hp.HighsModel()
+    model.lp_ = _highs_lp(hp, LP(np.zeros(n), lp.A, lp.row_lower, lp.row_upper, lp.col_lower, lp.col_upper))
+    H = model.hessian_  # HiGHS minimises 1/2 x' H x + c x: H = 2 I
+    H.dim_, H.format_ = n, hp.HessianFormat.kTriangular
+    H.start_ = np.arange(n + 1, dtype=np.int32)
+    H.index_ = np.arange(n, dtype=np.int32)
+    H.value_ = np.full(n, 2.0)
+    return _highs_run(h, hp, model, lp)
+
+
+def _clarabel_least_norm(lp: LP) -> LPResult:
+    """``min |x|^2`` over the points of ``lp`` by Clarabel's own API (no cvxpy: a 6 ms import), then
+    polished: the constraints active at Clarabel's point, taken as equalities, have one point of least
+    norm (``lstsq``), which is the QP's minimiser to round-off when that active set is right. The polished
+    point is kept when it satisfies ``lp`` to :data:`TIGHT_FEASIBILITY` relative (whatever Clarabel's
+    status: version 0.6 stops some of these QPs with "insufficient progress" near the answer), else
+    Clarabel's own point if Clarabel calls it solved."""
+    import clarabel
+    from scipy import sparse
+
+    m, n = lp.shape
+    A = np.asarray(lp.A, float).reshape(m, n)
+    I = np.eye(n)
+    eq = np.isfinite(lp.row_lower) & (lp.row_lower == lp.row_upper)
+    blocks_eq = [(A[eq], lp.row_lower[eq])]
+    le, rhs = [], []  # rows G x <= h
+    for M, lo, up in ((A[~eq], lp.row_lower[~eq], lp.row_upper[~eq]), (I, lp.col_lower, lp.col_upper)):
+        fin = np.isfinite(up)
+        le.append(M[fin]), rhs.append(up[fin])
+        fin = np.isfinite(lo)
+        le.append(-M[fin]), rhs.append(-lo[fin])
+    E, e = blocks_eq[0]
+    G, h = np.vstack(le), np.concatenate(rhs)
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    for name in ("tol_gap_abs", "tol_gap_rel", "tol_feas", "tol_ktratio"):
+        setattr(settings, name, CLARABEL_TOL)
+    cones = ([clarabel.ZeroConeT(len(e))] if len(e) else []) + ([clarabel.NonnegativeConeT(len(h))] if len(h) else [])
+    solver = clarabel.DefaultSolver(sparse.csc_matrix(2.0 * I), np.zeros(n), sparse.csc_matrix(np.vstack([E, G])),
+                                    np.concatenate([e, h]), cones, settings)
+    sol = solver.solve()
+    status = str(sol.status)
+    x = np.array(sol.x, float)
+    if not np.all(np.isfinite(x)) or len(x) != n:
+        return LPResult("error", backend="clarabel", message=f"Clarabel ended with {status}")
+    scale = max(1.0, float(np.abs(np.concatenate([e, h])).max(initial=0.0)))
+    active = h - G @ x <= TOLERANCES.lp_active * scale
+    K, k = np.vstack([E, G[active]]), np.concatenate([e, h[active]])
+    xp = np.linalg.lstsq(K, k, rcond=None)[0] if len(k) else np.zeros(n)
+    if lp.violation(xp) <= TIGHT_FEASIBILITY * scale:
+        return LPResult("optimal", xp, float(np.dot(lp.c, xp)), "clarabel")
+    if "Solved" not in status or "Almost" in status:  # not polished: only a point Clarabel calls solved
+        return LPResult("error", backend="clarabel", message=f"Clarabel ended with {status}")
+    return LPResult("optimal", x, float(np.dot(lp.c, x)), "clarabel")
+
+
+#: Backends of :func:`least_norm`: Clarabel first (HiGHS's QP solver ended in "Solve error" on 6 of the
+#: 43 optimal reference LPs' faces, whatever its presolve and tolerances).
+_LEAST_NORM = {"clarabel": _clarabel_least_norm, "highs": _highs_least_norm}
+LEAST_NORM_BACKENDS = ("clarabel", "highs")
+
+
+def least_norm(lp: LP, objective: float, backends: tuple[str, ...] = LEAST_NORM_BACKENDS,
+               feas_tol: float = TOLERANCES.lp_feasibility) -> LPResult:
+    """The point of least Euclidean norm among the optimal points of ``lp``, whose optimal value
+    ``objective`` is known (from :func:`solve`).
+
+    Solves the strictly convex QP ``min |x|^2`` over the points of ``lp`` with
+    ``c x <= objective + s max(1, |objective|)``, ``s`` = :attr:`~sbopt.tolerances.Tolerances.lp_cost_slack`. Its minimiser is unique, so the answer does
+    not depend on which vertex a simplex method would have returned, on the order of the columns or on
+    the backend. Each answer is checked as in :func:`solve`, the cost row included; the next backend is
+    asked when a check fails. ``status`` is ``"error"`` when no backend gave a usable point (the
+    ``message`` says why).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> lp = LP(c=np.array([1.0, 1.0]), A=np.array([[1.0, 1.0]]), row_lower=np.array([2.0]),
+    ...         row_upper=np.array([np.inf]), col_lower=np.zeros(2), col_upper=np.full(2, np.inf))
+    >>> r = least_norm(lp, 2.0)  # every point of the segment x0 + x1 = 2 is optimal
+    >>> [round(float(v), 6) for v in r.x]
+    [1.0, 1.0]
+    """
+    for b in backends:
+        if b not in _LEAST_NORM:
+            raise ValueError(f"unknown LP backend {b!r}; known: {sorted(_LEAST_NORM)}")
+    slack = TOLERANCES.lp_cost_slack * max(1.0, abs(objective))
+    face = LP(lp.c, np.vstack([np.asarray(lp.A, float).reshape(lp.shape), np.asarray(lp.c, float)[None, :]]),
+              np.concatenate([lp.row_lower, [-np.inf]]), np.concatenate([lp.row_upper, [objective + slack]]),
+              lp.col_lower, lp.col_upper)
+    finite = [np.abs(a[np.isfinite(a)]) for a in (face.row_lower, face.row_upper, face.col_lower, face.col_upper)]
+    scale = max([1.0] + [float(f.max()) for f in finite if f.size])
+    messages = []
+    for b in backends:
+        res = _LEAST_NORM[b](face)
+        if res.status == "optimal" and face.violation(res.x) > max(feas_tol, BACKENDS[b].feas_tol) * scale:
+            messages.append(f"{b}: least-norm point violates the LP by {face.violation(res.x):.2e}")
+            continue
+        if res.status == "optimal":
+            return res
+        messages.append(res.message or f"{b}: {res.status}")
     return LPResult("error", message="; ".join(messages))

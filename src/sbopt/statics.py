@@ -18,6 +18,8 @@ Confining walls press with the prescribed ``sigma_xx`` times the contact length.
 expressions; :func:`realize` solves the linear feasibility problem (:mod:`sbopt.lp`) and,
 where forces are not unique, returns the balanced forces of least dissipation
 (equivalently, least ``sigma_yy``: the energy balance makes the two the same).
+:func:`least_norm_forces` picks one point of that set that does not depend on the LP solver: the
+one of least Euclidean norm.
 """
 
 from __future__ import annotations
@@ -29,11 +31,13 @@ import numpy as np
 from sbopt.configuration import Topology
 from sbopt.linear import LinearSystem
 from sbopt.lp import LP
+from sbopt.lp import least_norm
 from sbopt.lp import solve as solve_lp
 from sbopt.scene import COMPRESSING_WALLS
 from sbopt.tolerances import DEFAULT
 
-__all__ = ["ForceLayout", "statics_system", "StaticSolution", "realize", "is_determinate", "least_violation"]
+__all__ = ["ForceLayout", "statics_system", "StaticSolution", "realize", "least_norm_forces", "is_determinate",
+           "least_violation"]
 
 
 @dataclass(frozen=True)
@@ -207,6 +211,33 @@ def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: 
     if not violation:
         return StaticSolution(False, None, None, float("nan"), status, determinate)
     return StaticSolution(False, None, None, least_violation(A, b, layout, force_scale), status, determinate)
+
+
+def least_norm_forces(system: LinearSystem, layout: ForceLayout, force_scale: float,
+                      solution: StaticSolution, tol: float = DEFAULT.balance) -> StaticSolution | None:
+    """Of the balanced forces of least ``sigma_yy`` (``solution``, realizable, from :func:`realize`), the
+    ones of least Euclidean norm in units of ``force_scale``.
+
+    When the statics is indeterminate the LP has a whole face of optimal forces, and a simplex method
+    returns one of its vertices: which one depends on the solver, its options and the order of the
+    unknowns. The least-norm point of that face is unique (:func:`sbopt.lp.least_norm`), so forces
+    reported, or handed to the NLP as its start, are the same whatever the LP backend. Returns None when
+    no backend gives a point that balances to ``tol`` (relative, as in :func:`realize`); the caller
+    then keeps ``solution``.
+    """
+    A = system.matrix()
+    b = np.asarray(system.rhs, float) / force_scale
+    res = least_norm(_lp(A, b, layout, force_scale), solution.objective / force_scale)
+    if res.status != "optimal":
+        return None
+    x = res.x
+    nn = list(layout.nonnegative)
+    if (len(b) and float(np.max(np.abs(A @ x - b))) > tol) or (nn and x[nn].min() < -tol):
+        return None  # held to the balance tolerance :func:`realize` accepts forces with
+    if nn:
+        x[nn] = np.maximum(x[nn], 0.0)
+    value = float(np.sum(x[layout.n_segments : layout.n_segments + len(layout.comp)]))
+    return StaticSolution(True, x * force_scale, value * force_scale, 0.0, solution.status, solution.determinate)
 
 
 def least_violation(A: np.ndarray, b: np.ndarray, layout: ForceLayout, force_scale: float = 1.0) -> float:

@@ -98,6 +98,11 @@ class Tolerances:
     lp_feasibility : a point an LP backend calls optimal is accepted when it satisfies the rows and
         bounds to this times ``max(1, |bounds|)`` (or the backend's own accuracy if larger;
         :func:`sbopt.lp.solve`).
+    lp_cost_slack : the least-norm point of an LP's optimal face may cost this much more than the
+        optimum, relative to ``max(1, |optimum|)``: the face thickened so that an interior-point method
+        has room inside it (:func:`sbopt.lp.least_norm`).
+    lp_active : an inequality is active at an interior-point answer when its slack is at most this times
+        ``max(1, |bounds|)``; the active set fixes the polished least-norm point (:func:`sbopt.lp.least_norm`).
     pricing : the layout LP's member adding: a candidate is violated when its dual constraint
         ``|dy . t|`` exceeds its capacity ``a + lambda c`` by more than this, relative
         (:func:`sbopt.layout.search.layout_search`).
@@ -142,6 +147,8 @@ class Tolerances:
     fixed_point: float = 1e-9
     kinematic_rank: float = 1e3
     lp_feasibility: float = 1e-9
+    lp_cost_slack: float = 1e-11
+    lp_active: float = 1e-7
     pricing: float = 1e-6
     fit_rank: float = 1e-10
     angle_edge: float = 1e-6
