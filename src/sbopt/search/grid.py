@@ -100,13 +100,19 @@ def grid_outcome(scene: Scene, nodes: int):
     try:
         res = FamilySolver(fam, options=SEARCH_OPTIONS, rounds=SEARCH_ROUNDS).solve(scene)
         chk = res.check
-        if (chk is not None and chk.realizable and res.topology_preserved and res.configuration is not None
+        if (chk is not None and chk.realizable and res.configuration is not None
                 and chk.dissipation < best.dissipation):
             # the evaluator's numbers at the polished vertices: verified whether or not IPOPT met its own
-            # tolerance (it often ends at an acceptable level on these many-vertex layouts)
+            # tolerance (it often ends at an acceptable level on these many-vertex layouts), and whether or
+            # not two vertices met so that the arrangement is another topology (measured at tan(beta) =
+            # 2.28: which of the two happens flips with a 2e-16 change of the aspect ratio, at the same e
+            # to 1e-8). The candidate is the layout the evaluator checked, not the NLP's model of it.
+            merged = "" if res.topology_preserved else (
+                f"; two or more of its vertices met, so its arrangement has {len(res.configuration.domains)} "
+                f"domains where the grid layout has {len(cfg.domains)}")
             best = _evaluated(fam, res.theta, res.configuration, chk, t0,
                               f"the LP's mechanism on the {nodes} x {nodes} grid, polished by the NLP "
-                              f"(IPOPT: {res.status}); the evaluator's values at the polished vertices")
+                              f"(IPOPT: {res.status}); the evaluator's values at the polished vertices" + merged)
             best = replace(best, status=f"polished grid layout (IPOPT: {res.status})", iterations=res.iterations,
                            n_vars=res.n_vars, n_cons=res.n_cons)
         else:
