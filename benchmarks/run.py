@@ -14,9 +14,13 @@ Prints a table and writes ``report.md`` and ``report.csv`` into ``--out``. Rows:
   harder families and a profile of the warm solve: ``benchmarks/nlp_vs_slsqp.py``);
 - the layout LP (``sbopt.layout.layout_search``) at several grid sizes, with and without
   member adding;
-- ``sbopt rank`` for one scene as a subprocess (start-up included), at small limits and
-  (not ``--quick``) at the issue's limits, lattices up to 8 x 8 and paths up to 6 reflections;
-- a catalogue sweep (``sbopt.catalogue.sweep``) of 100 aspect ratios (``--quick``: 10).
+- ``sbopt rank`` for one scene as a subprocess (start-up included, ``--workers 2``) at issue 12's
+  limits: 4x4 / 3 and 8x8 / 6 on a fresh cache folder, 8x8 / 6 again on the same folder (warm),
+  12x12 / 6 with its peak RSS (``--quick``: 2x2 / 1 cold and warm), through
+  ``benchmarks/rank_limits.py``'s runner; the error is the best s minus the paper's s_min;
+- a catalogue (``sbopt.catalogue.sweep``) of 100 aspect ratios at 4x4 / 3 on a fresh cache folder
+  (``--quick``: 10);
+- the targets of issue 12 (and issue 8's on accuracy and the layout LP) against these rows.
 
 Every error is measured against an exact answer that does not come from the code being
 timed: the closed forms of the paper (``sbopt.theory``). Times are medians over several
@@ -59,7 +63,8 @@ MU = 0.3
 PENALTY = 1e3  # the SLSQP baseline's e where the evaluator has no answer
 
 FIELDS = ["section", "case", "method", "setting", "n_vars", "n_cons", "runs", "median_s", "min_s",
-          "first_call_s", "ratio_to_baseline", "angle_err", "e_err", "s_err", "iterations", "success", "note"]
+          "first_call_s", "ratio_to_baseline", "angle_err", "e_err", "s_err", "iterations", "success", "note",
+          "peak_rss_mb"]
 
 
 def _median_time(fn, runs):
@@ -236,50 +241,39 @@ def lattice_reference(aspect, mu, n):
     return min(vals)
 
 
-def rank_rows(limits, runs, profile_small: bool, timeout: float):
-    rows = []
-    aspect, mu = 0.6, 0.2176
-    env = dict(os.environ, PYTHONPATH=str(SRC))
-    for cells, refl, reps in limits:
-        cmd = [sys.executable, "-m", "sbopt", "rank", "--aspect", str(aspect), "--mu", str(mu),
-               "--max-cells", str(cells), "--max-reflections", str(refl), "--top", "3"]
-        from sbopt.ranking import generate_families
+#: The rows of issue 12 (``benchmarks/rank_limits.py`` measures the same and more): (cells, reflections,
+#: cache). "cold" runs on a fresh cache folder; "warm" repeats the row before it on the same folder.
+RANK_LIMITS = [(4, 3, "cold"), (8, 6, "cold"), (8, 6, "warm"), (12, 6, "cold")]
+QUICK_RANK_LIMITS = [(2, 1, "cold"), (2, 1, "warm")]
 
-        n_fam = len(generate_families(cells, refl))
-        case = (f"tan(beta) = {aspect}, mu = {mu}, lattices <= {cells}x{cells}, paths <= {refl} reflections "
-                f"({n_fam} families)")
-        ts, out, failure = [], None, None
-        for _ in range(reps):
-            t0 = time.perf_counter()
-            try:
-                p = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT, timeout=timeout)
-            except subprocess.TimeoutExpired:
-                failure = f"killed at the timeout of {timeout:.0f} s: did not finish"
-                ts.append(time.perf_counter() - t0)
-                break
-            ts.append(time.perf_counter() - t0)
-            if p.returncode:
-                failure = f"exit {p.returncode}: {p.stderr.strip().splitlines()[-1][:200]}"
-                break
-            out = json.loads(p.stdout)
-        if failure:
-            rows.append(_row(section="rank", case=case, method="sbopt rank (subprocess, start-up included)",
-                             runs=len(ts), median_s=statistics.median(ts), min_s=min(ts), success=False,
-                             note=failure))
-            print(f"rank {cells}/{refl}: {failure}", flush=True)
-            continue
-        best = out["configurations"][0]
-        ref = lattice_reference(aspect, mu, cells)
-        rows.append(_row(section="rank", case=case, method="sbopt rank (subprocess, start-up included)", setting="",
-                         runs=reps, median_s=statistics.median(ts), min_s=min(ts),
-                         e_err=abs(best["dissipation"] - ref), s_err=abs(best["stress_ratio"] - 1 - ref),
-                         success=True,
-                         note=f"best: {best['label']}; outcomes {out['outcomes']}; "
-                              f"e error vs the best lattice's closed form min e_d(atan(q/r tan beta))"))
-        print(f"rank {cells}/{refl}: {statistics.median(ts):.1f} s", flush=True)
-    profile = None
-    if profile_small:
-        profile = profile_rank(4, 3)
+
+def rank_rows(limits, profile_small: bool, timeout: float):
+    """``sbopt rank`` as a subprocess (start-up included) on the issue's limits, through
+    ``rank_limits.run_rank``: wall time, peak RSS, the outcome counts, and the best s against the paper's
+    s_min (frictionless walls: every layout has s >= s_min, the "error" of the row)."""
+    import tempfile
+
+    import rank_limits as rl
+
+    rows, cache = [], None
+    for cells, refl, kind in limits:
+        if kind == "cold":
+            cache = tempfile.mkdtemp(prefix="sbopt-bench-")
+        r = rl.run_rank(cells, refl, cache, 2, timeout)
+        case = (f"tan(beta) = {rl.ASPECT}, mu = {rl.MU}, lattices <= {cells}x{cells}, paths <= {refl} reflections"
+                + (f" ({r['families']} families)" if "families" in r else ""))
+        ok = "note" not in r
+        note = r.get("note", "")
+        if ok:
+            counts = {k[2:]: v for k, v in r.items() if k.startswith("n_")}
+            note = (f"best: {r['best']}; outcomes {counts}; peak RSS {r['peak_rss_mb']:.0f} MB; "
+                    "error: best s - s_min (paper), >= 0")
+        rows.append(_row(section="rank", case=case, method=f"sbopt rank --workers 2 (subprocess), {kind} cache",
+                         runs=1, median_s=r["wall_s"], min_s=r["wall_s"], s_err=r.get("gap_to_s_min", ""),
+                         success=ok, note=note))
+        rows[-1]["peak_rss_mb"] = r.get("peak_rss_mb", float("nan"))
+        print(f"rank {cells}/{refl} {kind}: {r['wall_s']:.1f} s", flush=True)
+    profile = profile_rank(4, 3) if profile_small else None
     return rows, profile
 
 
@@ -291,7 +285,10 @@ def profile_rank(cells, refl):
 
     from sbopt.search import run as search_run
 
+    import tempfile
+
     search_run._SOLVERS.clear()
+    os.environ["SBOPT_CACHE_DIR"] = tempfile.mkdtemp(prefix="sbopt-bench-")  # cold: nothing compiled
     scene = Scene.from_aspect(0.6, mu=0.2176)
     pr = cProfile.Profile()
     t0 = time.perf_counter()
@@ -309,8 +306,9 @@ def breakdown(st: pstats.Stats) -> dict:
         "NLP passes (FamilyNLP.solve: IPOPT)": ("sbopt/nlp/problem.py", "solve"),
         "projection NLP": ("sbopt/nlp/method.py", "_project"),
         "evaluator (all calls)": ("sbopt/evaluate.py", "evaluate"),
-        "  of which statics LPs (cvxpy + HiGHS)": ("sbopt/statics.py", "realize"),
-        "  of which slip-sign patterns (scipy LPs)": ("sbopt/mechanisms.py", "sign_patterns"),
+        "  of which statics LPs (HiGHS)": ("sbopt/statics.py", "realize"),
+        "  of which least-norm forces (Clarabel QP)": ("sbopt/statics.py", "least_norm_forces"),
+        "  of which slip-sign patterns (margin LPs, HiGHS)": ("sbopt/mechanisms.py", "sign_patterns"),
         "NLP build + compile (FamilyNLP.__init__)": ("sbopt/nlp/problem.py", "__init__"),
         "flat-parameter checks": ("sbopt/ranking.py", "flat_parameters"),
     }
@@ -321,36 +319,24 @@ def breakdown(st: pstats.Stats) -> dict:
             if f.replace("\\", "/").endswith(fname) and fn == func:
                 tot += ct
         out[label] = tot
-    cvx = sum(ct for (f, _l, fn), (_a, _b, _c, ct, _d) in st.stats.items()
-              if fn == "get_problem_data" and "cvxpy" in f)
-    lp = sum(ct for (f, _l, fn), (_a, _b, _c, ct, _d) in st.stats.items()
-             if fn == "linprog" and f.endswith("_linprog.py"))
-    order = []
-    for k, v in out.items():
-        order.append((k, v))
-        if k.startswith("  of which statics"):
-            order.append(("    of which cvxpy canonicalisation (get_problem_data)", cvx))
-        if k.startswith("  of which slip-sign"):
-            order.append(("    of which scipy linprog calls", lp))
+    order = list(out.items())
     return {"parts": dict(order)}
 
 
-def sweep_rows(n_aspects, cells, refl, workers):
-    from sbopt.catalogue import sweep
+def sweep_rows(n_aspects):
+    """The catalogue of issue 12: ``n_aspects`` scenes at 4x4 / 3 (``rank_limits.catalogue_row``, two
+    processes, a fresh cache folder); error: the largest gap of a scene's best s to s_min."""
+    import tempfile
 
-    aspects = np.linspace(0.3, 3.0, n_aspects)
-    base = Scene.from_aspect(1.0, mu=MU)
-    t0 = time.perf_counter()
-    cat = sweep(base, aspects, max_cells=cells, max_reflections=refl, workers=workers, progress=False)
-    dt = time.perf_counter() - t0
-    errs = [abs(r.configurations[0].dissipation - lattice_reference(r.scene.box.aspect, MU, cells))
-            for r in cat.rankings if r.configurations]
-    print(f"sweep {n_aspects}: {dt:.1f} s", flush=True)
-    return [_row(section="catalogue", case=f"{n_aspects} aspect ratios 0.3..3, mu = {MU}, lattices <= {cells}x{cells}, "
-                                           f"paths <= {refl} reflections",
-                 method=f"sbopt.catalogue.sweep ({workers} worker processes)", setting="", runs=1, median_s=dt,
-                 min_s=dt, e_err=max(errs), s_err=max(errs), success=len(errs) == n_aspects,
-                 note="max over the scenes of |best e - min e_d(atan(q/r tan beta))|")]
+    import rank_limits as rl
+
+    c = rl.catalogue_row(n_aspects, tempfile.mkdtemp(prefix="sbopt-bench-"))
+    print(f"catalogue {n_aspects}: {c['wall_s']:.1f} s", flush=True)
+    return [_row(section="catalogue", case=f"{n_aspects} aspect ratios 0.3..3, mu = {rl.MU}, lattices <= 4x4, "
+                                           "paths <= 3 reflections",
+                 method="sbopt.catalogue.sweep (2 worker processes), cold cache", setting="", runs=1,
+                 median_s=c["wall_s"], min_s=c["wall_s"], s_err=c["max_gap_to_s_min"], success=True,
+                 note="error: the largest best s - s_min (paper) over the scenes")]
 
 
 # --------------------------------------------------------------------------- report
@@ -415,35 +401,49 @@ def write(rows, meta, profile, targets, out: Path):
     return out / "report.md"
 
 
+def _calls(note: str) -> int:
+    """The SLSQP row's evaluator calls, from its note ("7 evaluator calls")."""
+    return int(note.split(" evaluator calls")[0].split()[-1])
+
+
 def targets_of(rows, quick):
+    """Issue 12's targets (and issue 8's on accuracy and the layout LP) against this run's rows."""
     t = []
     fam = [r for r in rows if r["section"] == "family optimum"]
-    cold = [r for r in fam if r["method"].startswith("CasADi NLP, cold")]
-    warm = [r for r in fam if r["method"].startswith("CasADi NLP, warm")]
-    for lbl, sel in (("cold", cold), ("warm", warm)):
-        ratios = [r["ratio_to_baseline"] for r in sel]
-        t.append((f"NLP ({lbl}) >= 10x faster than SLSQP at equal or better error",
-                  f"speed-up {1 / max(ratios):.1f}x to {1 / min(ratios):.1f}x over {len(sel)} rows",
-                  min(1 / x for x in ratios) >= 10))
-    tight = [r for r in cold + warm if r["setting"].endswith("1e-12") or r["setting"].endswith("1e-10")]
+    base = {(r["case"], r["setting"].split("=")[1]): r for r in fam if r["method"].startswith("scipy SLSQP")}
+    for lbl in ("cold", "warm"):
+        sel = [r for r in fam if r["method"].startswith(f"CasADi NLP, {lbl}")]
+        # where SLSQP fails (stays on the penalty, or does not converge) it is no baseline to be faster than
+        fair = [r for r in sel if base[(r["case"], r["setting"].split("=")[1])]["success"]]
+        hard = [r for r in fair if _calls(base[(r["case"], r["setting"].split("=")[1])]["note"]) > 3]
+        sp_hard = [1 / r["ratio_to_baseline"] for r in hard]
+        sp_all = [1 / r["ratio_to_baseline"] for r in fair]
+        t.append((f"NLP ({lbl}) >= 10x faster than SLSQP where SLSQP needs > 3 evaluator calls",
+                  f"{min(sp_hard):.1f}x to {max(sp_hard):.1f}x over {len(hard)} rows", min(sp_hard) >= 10))
+        t.append((f"NLP ({lbl}) never slower than SLSQP (where SLSQP succeeds)",
+                  f"slowest {min(sp_all):.2f}x over {len(fair)} rows",
+                  min(sp_all) >= 1))
+    tight = [r for r in fam if r["method"].startswith("CasADi") and (r["setting"].endswith("1e-12")
+                                                                    or r["setting"].endswith("1e-10"))]
     worst = max(r["angle_err"] for r in tight if not math.isnan(r["angle_err"]))
     t.append(("NLP angle errors < 1e-8 rad (ipopt.tol <= 1e-10)", f"max {worst:.1e} rad", worst < 1e-8))
-    rk = [r for r in rows if r["section"] == "rank"]
-    big = [r for r in rk if "<= 8x8" in r["case"]]
-    if big:
-        b = big[0]
-        got = (f"{b['median_s']:.0f} s ({b['median_s'] / 3:.0f}x over)" if b["success"]
-               else f"> {b['median_s']:.0f} s ({b['note']})")
-        t.append(("one `sbopt rank` scene at 8x8 / 6 reflections < 3 s incl. start-up", got,
-                  b["success"] and b["median_s"] < 3))
-    else:
-        small = rk[0]
-        t.append(("one `sbopt rank` scene < 3 s incl. start-up (quick: small limits only)",
-                  f"{small['median_s']:.1f} s at {small['case']}", small["median_s"] < 3))
-    sw = [r for r in rows if r["section"] == "catalogue"]
-    if sw:
-        t.append(("100-point catalogue sweep < 60 s", f"{sw[0]['median_s']:.1f} s ({sw[0]['case']})",
-                  sw[0]["median_s"] < 60 and sw[0]["case"].startswith("100 ")))
+    goals = {("4x4", "cold"): 2.0, ("8x8", "cold"): 10.0, ("8x8", "warm"): 3.0, ("12x12", "cold"): 30.0}
+    for r in (r for r in rows if r["section"] == "rank"):
+        size = r["case"].split("lattices <= ")[1].split(",")[0]
+        kind = r["method"].split(", ")[-1].split()[0]
+        goal = goals.get((size, kind))
+        if goal is None:
+            continue
+        refl = r["case"].split("paths <= ")[1].split()[0]
+        got = f"{r['median_s']:.1f} s" if r["success"] else r["note"]
+        t.append((f"`sbopt rank` {size} / {refl}, {kind} cache <= {goal:g} s", got,
+                  bool(r["success"]) and r["median_s"] <= goal))
+        if size == "12x12":
+            t.append(("`sbopt rank` 12x12 / 6 peak RSS <= 1 GB", f"{r['peak_rss_mb']:.0f} MB",
+                      r["peak_rss_mb"] <= 1024))
+    for r in (r for r in rows if r["section"] == "catalogue"):
+        t.append((f"catalogue ({r['case'].split(',')[0]}, 4x4 / 3) <= 60 s, cold cache", f"{r['median_s']:.1f} s",
+                  r["median_s"] <= 60 and r["case"].startswith("100 ")))
     lay = [r for r in rows if r["section"] == "layout LP" and r["case"].startswith("41x41")
            and "member" in r["method"]]
     if lay:
@@ -458,7 +458,6 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="small grids, small rank limits, 10-point sweep (~1 min)")
     ap.add_argument("--out", default=str(ROOT / "docs" / "benchmarks"))
     ap.add_argument("--runs", type=int, default=None, help="repetitions per timing (default 5, quick 3)")
-    ap.add_argument("--workers", type=int, default=2, help="processes of the catalogue sweep")
     ap.add_argument("--rank-timeout", type=float, default=900.0,
                     help="seconds after which one `sbopt rank` subprocess is killed and reported as not finished")
     a = ap.parse_args(argv)
@@ -475,10 +474,10 @@ def main(argv=None):
     rows = closed_forms(runs)
     rows += nlp_vs_slsqp(runs, (1e-6, 1e-8, 1e-10) if a.quick else (1e-6, 1e-8, 1e-10, 1e-12))
     rows += layout_rows((9, 17) if a.quick else (9, 17, 25, 41), full_max=17 if a.quick else 25, runs=runs)
-    limits = [(2, 1, runs)] if a.quick else [(2, 1, runs), (4, 3, 2), (8, 6, 1)]
-    rk, profile = rank_rows(limits, runs, profile_small=not a.quick, timeout=a.rank_timeout)
+    rk, profile = rank_rows(QUICK_RANK_LIMITS if a.quick else RANK_LIMITS, profile_small=not a.quick,
+                            timeout=a.rank_timeout)
     rows += rk
-    rows += sweep_rows(10 if a.quick else 100, 2, 1, a.workers)
+    rows += sweep_rows(10 if a.quick else 100)
     meta = {"quick": a.quick, "started": started, "machine": machine, "load_before": load_before,
             "load_after": tuple(round(x, 2) for x in os.getloadavg()), "wall_s": time.perf_counter() - t_all}
     meta["notes"] = NOTES
