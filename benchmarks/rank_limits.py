@@ -89,7 +89,8 @@ def catalogue_row(n: int, cache_dir: str) -> dict:
                 workers=2, progress=False)
     wall = time.perf_counter() - t0
     gaps = [r.classes[0].stress_ratio - float(theory.stress_ratio_min(MU)) for r in cat.rankings if r.classes]
-    return {"wall_s": wall, "scenes": n, "max_gap_to_s_min": max(gaps), "min_gap_to_s_min": min(gaps)}
+    return {"wall_s": wall, "scenes": n, "ranked": len(gaps), "max_gap_to_s_min": max(gaps),
+            "min_gap_to_s_min": min(gaps)}
 
 
 def write(rows: list, cat: list | None, out: Path, workers: int, note: str = "") -> None:

@@ -32,13 +32,11 @@ from __future__ import annotations
 import argparse
 import csv
 import io
-import json
 import math
 import os
 import platform
 import pstats
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -234,13 +232,6 @@ def layout_rows(grids, full_max, runs):
     return rows
 
 
-def lattice_reference(aspect, mu, n):
-    """Closed form: the best q x r lattice with q, r <= n, min e_d(atan(q/r tan beta)) (paper)."""
-    vals = [theory.diagonal_dissipation(math.atan(q / r * aspect), mu) for q in range(1, n + 1)
-            for r in range(1, n + 1) if math.atan(q / r * aspect) > math.atan(mu) and q / r * aspect < 1e6]
-    return min(vals)
-
-
 #: The rows of issue 12 (``benchmarks/rank_limits.py`` measures the same and more): (cells, reflections,
 #: cache). "cold" runs on a fresh cache folder; "warm" repeats the row before it on the same folder.
 RANK_LIMITS = [(4, 3, "cold"), (8, 6, "cold"), (8, 6, "warm"), (12, 6, "cold")]
@@ -287,7 +278,7 @@ def profile_rank(cells, refl):
 
     import tempfile
 
-    search_run._SOLVERS.clear()
+    search_run.clear_solvers()
     os.environ["SBOPT_CACHE_DIR"] = tempfile.mkdtemp(prefix="sbopt-bench-")  # cold: nothing compiled
     scene = Scene.from_aspect(0.6, mu=0.2176)
     pr = cProfile.Profile()
@@ -335,8 +326,10 @@ def sweep_rows(n_aspects):
     return [_row(section="catalogue", case=f"{n_aspects} aspect ratios 0.3..3, mu = {rl.MU}, lattices <= 4x4, "
                                            "paths <= 3 reflections",
                  method="sbopt.catalogue.sweep (2 worker processes), cold cache", setting="", runs=1,
-                 median_s=c["wall_s"], min_s=c["wall_s"], s_err=c["max_gap_to_s_min"], success=True,
-                 note="error: the largest best s - s_min (paper) over the scenes")]
+                 median_s=c["wall_s"], min_s=c["wall_s"], s_err=c["max_gap_to_s_min"],
+                 success=c["ranked"] == n_aspects,
+                 note=f"{c['ranked']} of {n_aspects} scenes with an optimum; error: the largest best s - s_min "
+                      "(paper) over the scenes")]
 
 
 # --------------------------------------------------------------------------- report
@@ -419,10 +412,11 @@ def targets_of(rows, quick):
         sp_hard = [1 / r["ratio_to_baseline"] for r in hard]
         sp_all = [1 / r["ratio_to_baseline"] for r in fair]
         t.append((f"NLP ({lbl}) >= 10x faster than SLSQP where SLSQP needs > 3 evaluator calls",
-                  f"{min(sp_hard):.1f}x to {max(sp_hard):.1f}x over {len(hard)} rows", min(sp_hard) >= 10))
+                  f"{min(sp_hard, default=float('nan')):.1f}x to {max(sp_hard, default=float('nan')):.1f}x over "
+                  f"{len(hard)} rows", bool(hard) and min(sp_hard) >= 10))
         t.append((f"NLP ({lbl}) never slower than SLSQP (where SLSQP succeeds)",
-                  f"slowest {min(sp_all):.2f}x over {len(fair)} rows",
-                  min(sp_all) >= 1))
+                  f"slowest {min(sp_all, default=float('nan')):.2f}x over {len(fair)} rows",
+                  bool(fair) and min(sp_all) >= 1))
     tight = [r for r in fam if r["method"].startswith("CasADi") and (r["setting"].endswith("1e-12")
                                                                     or r["setting"].endswith("1e-10"))]
     worst = max(r["angle_err"] for r in tight if not math.isnan(r["angle_err"]))
