@@ -23,6 +23,7 @@ Examples
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -37,6 +38,8 @@ from sbopt.statics import least_violation as least_violation_lp
 from sbopt.tolerances import DEFAULT, Tolerances
 
 __all__ = ["Evaluation", "evaluate", "slip_signs"]
+
+log = logging.getLogger("sbopt")
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
@@ -209,10 +212,11 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
                           **{**blank, "violation": violation})
     sol, v, layout, con_s, system = best
     determinate = is_determinate(system, layout)
+    canon = None
     if not determinate:  # a face of optimal forces: report its least-norm point, not the LP's vertex
         canon = least_norm_forces(system, layout, fscale, sol, tol.balance)
         if canon is None:
-            notes.append("the least-norm point of the optimal forces was not found; reported an LP vertex")
+            log.info("evaluate: no least-norm point of the optimal forces; the LP's vertex is reported")
         else:
             sol = canon
     f = sol.forces
@@ -243,7 +247,8 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
     sigma_yy = F / (2 * scene.box.width)
     if not determinate:
         notes.append("forces not unique (statically indeterminate); reported the balanced forces of least "
-                     "dissipation, and of those the least-norm ones")
+                     "dissipation, and of those " + ("the least-norm ones" if canon is not None else
+                                                     "an LP vertex (the least-norm point was not found)"))
     return Evaluation(
         admissible=True, realizable=True, kinematic_residual=kin.residual, kinematic_dof=kin.dof,
         violation=0.0, dissipation=e, dissipation_rate=edot, stress_ratio=sigma_yy / scene.sigma_xx,

@@ -16,6 +16,10 @@ backend is asked. Backends declare what they can do (:data:`BACKENDS`), as linop
   cvxpy is imported only when this backend is used, so a ranking that never needs it does not
   pay for its import.
 
+:func:`least_norm` is the one QP: the point of least norm among an LP's optimal points, unique where a
+simplex vertex is not (Clarabel by its own API, polished on its active set; HiGHS's QP solver as the
+fallback). The statics uses it for the forces of an indeterminate layout.
+
 Statuses are ``"optimal"``, ``"infeasible"``, ``"unbounded"`` (a result, not an error) or
 ``"error"`` when no backend gave a usable answer (the ``message`` says why).
 
@@ -158,8 +162,8 @@ def _instance(hp):
 #: (HiGHS's default is 1e-7, scaled; measured on an 8x8/6 mirror pair's 525-face evaluations: 123 such
 #: answers, each re-solved to a violation below 1e-13 relative, instead of by Clarabel at 76 ms each).
 TIGHT_FEASIBILITY = 1e-10
-#: Clarabel's gap and feasibility tolerances for a least-norm point (its defaults are 1e-8): a solver
-#: option, tight so that the active set read from its answer is the QP's.
+#: Clarabel's gap, feasibility and KKT-ratio tolerances for a least-norm point (its defaults are 1e-8,
+#: 1e-8 and 1e-6): a solver option, tight so that the active set read from its answer is the QP's.
 CLARABEL_TOL = 1e-12
 
 
@@ -315,10 +319,12 @@ def _highs_least_norm(lp: LP) -> LPResult:
 def _clarabel_least_norm(lp: LP) -> LPResult:
     """``min |x|^2`` over the points of ``lp`` by Clarabel's own API (no cvxpy: a 6 ms import), then
     polished: the constraints active at Clarabel's point, taken as equalities, have one point of least
-    norm (``lstsq``), which is the QP's minimiser to round-off when that active set is right. The polished
-    point is kept when it satisfies ``lp`` to :data:`TIGHT_FEASIBILITY` relative (whatever Clarabel's
-    status: version 0.6 stops some of these QPs with "insufficient progress" near the answer), else
-    Clarabel's own point if Clarabel calls it solved."""
+    norm (``lstsq``). That point is the QP's minimiser when it satisfies ``lp`` to
+    :data:`TIGHT_FEASIBILITY` relative and the KKT conditions hold there: ``2 x + E' l + G_A' m = 0``
+    with ``m >= 0`` on the active inequalities (a row taken as active that is not would show as a
+    negative ``m``). Then it is returned whatever Clarabel's status (version 0.6 stops some of these
+    QPs with "insufficient progress" near the answer); else Clarabel's own point if Clarabel calls it
+    solved; else an error."""
     import clarabel
     from scipy import sparse
 
@@ -326,36 +332,53 @@ def _clarabel_least_norm(lp: LP) -> LPResult:
     A = np.asarray(lp.A, float).reshape(m, n)
     I = np.eye(n)
     eq = np.isfinite(lp.row_lower) & (lp.row_lower == lp.row_upper)
-    blocks_eq = [(A[eq], lp.row_lower[eq])]
-    le, rhs = [], []  # rows G x <= h
+    E, e = A[eq], lp.row_lower[eq]
+    le, rhs = [np.zeros((0, n))], [np.zeros(0)]  # rows G x <= h
     for M, lo, up in ((A[~eq], lp.row_lower[~eq], lp.row_upper[~eq]), (I, lp.col_lower, lp.col_upper)):
         fin = np.isfinite(up)
         le.append(M[fin]), rhs.append(up[fin])
         fin = np.isfinite(lo)
         le.append(-M[fin]), rhs.append(-lo[fin])
-    E, e = blocks_eq[0]
     G, h = np.vstack(le), np.concatenate(rhs)
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    for name in ("tol_gap_abs", "tol_gap_rel", "tol_feas", "tol_ktratio"):
-        setattr(settings, name, CLARABEL_TOL)
-    cones = ([clarabel.ZeroConeT(len(e))] if len(e) else []) + ([clarabel.NonnegativeConeT(len(h))] if len(h) else [])
-    solver = clarabel.DefaultSolver(sparse.csc_matrix(2.0 * I), np.zeros(n), sparse.csc_matrix(np.vstack([E, G])),
-                                    np.concatenate([e, h]), cones, settings)
-    sol = solver.solve()
+    try:
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        for name in ("tol_gap_abs", "tol_gap_rel", "tol_feas", "tol_ktratio"):
+            setattr(settings, name, CLARABEL_TOL)
+        cones = ([clarabel.ZeroConeT(len(e))] if len(e) else []) + (
+            [clarabel.NonnegativeConeT(len(h))] if len(h) else [])
+        solver = clarabel.DefaultSolver(sparse.csc_matrix(2.0 * I), np.zeros(n), sparse.csc_matrix(np.vstack([E, G])),
+                                        np.concatenate([e, h]), cones, settings)
+        sol = solver.solve()
+    except BaseException as exc:  # noqa: BLE001 - Rust panics arrive as BaseException; an answer, not a crash
+        if isinstance(exc, (KeyboardInterrupt, SystemExit)):
+            raise
+        return LPResult("error", backend="clarabel", message=f"Clarabel: {str(exc).splitlines()[0][:120]}")
     status = str(sol.status)
     x = np.array(sol.x, float)
-    if not np.all(np.isfinite(x)) or len(x) != n:
+    if len(x) != n or not np.all(np.isfinite(x)):
         return LPResult("error", backend="clarabel", message=f"Clarabel ended with {status}")
     scale = max(1.0, float(np.abs(np.concatenate([e, h])).max(initial=0.0)))
     active = h - G @ x <= TOLERANCES.lp_active * scale
     K, k = np.vstack([E, G[active]]), np.concatenate([e, h[active]])
     xp = np.linalg.lstsq(K, k, rcond=None)[0] if len(k) else np.zeros(n)
-    if lp.violation(xp) <= TIGHT_FEASIBILITY * scale:
+    if lp.violation(xp) <= TIGHT_FEASIBILITY * scale and _kkt(K, len(e), xp):
         return LPResult("optimal", xp, float(np.dot(lp.c, xp)), "clarabel")
     if "Solved" not in status or "Almost" in status:  # not polished: only a point Clarabel calls solved
         return LPResult("error", backend="clarabel", message=f"Clarabel ended with {status}")
     return LPResult("optimal", x, float(np.dot(lp.c, x)), "clarabel")
+
+
+def _kkt(K: np.ndarray, n_eq: int, x: np.ndarray) -> bool:
+    """``x`` minimises ``|x|^2`` on the rows ``K`` (the first ``n_eq`` equalities, the others inequalities
+    ``<=`` held as equalities): multipliers solve ``K' l = -2 x`` to round-off and are ``>= 0`` on the
+    inequalities (to :data:`TIGHT_FEASIBILITY` relative to the largest)."""
+    if not len(K):
+        return bool(np.all(x == 0.0))
+    lam = np.linalg.lstsq(K.T, -2.0 * x, rcond=None)[0]
+    size = max(1.0, float(np.abs(x).max()), float(np.abs(lam).max()))
+    residual = float(np.abs(K.T @ lam + 2.0 * x).max())
+    return residual <= TIGHT_FEASIBILITY * size and bool(np.all(lam[n_eq:] >= -TIGHT_FEASIBILITY * size))
 
 
 #: Backends of :func:`least_norm`: Clarabel first (HiGHS's QP solver ended in "Solve error" on 6 of the
@@ -372,8 +395,8 @@ def least_norm(lp: LP, objective: float, backends: tuple[str, ...] = LEAST_NORM_
     Solves the strictly convex QP ``min |x|^2`` over the points of ``lp`` with
     ``c x <= objective + s max(1, |objective|)``, ``s`` = :attr:`~sbopt.tolerances.Tolerances.lp_cost_slack`. Its minimiser is unique, so the answer does
     not depend on which vertex a simplex method would have returned, on the order of the columns or on
-    the backend. Each answer is checked as in :func:`solve`, the cost row included; the next backend is
-    asked when a check fails. ``status`` is ``"error"`` when no backend gave a usable point (the
+    the backend. Each answer is checked as in :func:`solve`, and its cost to twice the slack plus
+    ``feas_tol``; the next backend is asked when a check fails. An LP without columns has the empty point. ``status`` is ``"error"`` when no backend gave a usable point (the
     ``message`` says why).
 
     Examples
@@ -388,6 +411,8 @@ def least_norm(lp: LP, objective: float, backends: tuple[str, ...] = LEAST_NORM_
     for b in backends:
         if b not in _LEAST_NORM:
             raise ValueError(f"unknown LP backend {b!r}; known: {sorted(_LEAST_NORM)}")
+    if lp.shape[1] == 0:
+        return LPResult("optimal", np.zeros(0), 0.0, backends[0] if backends else "")
     slack = TOLERANCES.lp_cost_slack * max(1.0, abs(objective))
     face = LP(lp.c, np.vstack([np.asarray(lp.A, float).reshape(lp.shape), np.asarray(lp.c, float)[None, :]]),
               np.concatenate([lp.row_lower, [-np.inf]]), np.concatenate([lp.row_upper, [objective + slack]]),
@@ -399,6 +424,9 @@ def least_norm(lp: LP, objective: float, backends: tuple[str, ...] = LEAST_NORM_
         res = _LEAST_NORM[b](face)
         if res.status == "optimal" and face.violation(res.x) > max(feas_tol, BACKENDS[b].feas_tol) * scale:
             messages.append(f"{b}: least-norm point violates the LP by {face.violation(res.x):.2e}")
+            continue
+        if res.status == "optimal" and res.objective > objective + 2 * slack + feas_tol * max(1.0, abs(objective)):
+            messages.append(f"{b}: least-norm point costs {res.objective - objective:.2e} above the optimum")
             continue
         if res.status == "optimal":
             return res

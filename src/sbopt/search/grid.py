@@ -107,9 +107,11 @@ def grid_outcome(scene: Scene, nodes: int):
             # not two vertices met so that the arrangement is another topology (measured at tan(beta) =
             # 2.28: which of the two happens flips with a 2e-16 change of the aspect ratio, at the same e
             # to 1e-8). The candidate is the layout the evaluator checked, not the NLP's model of it.
+            new = res.configuration
             merged = "" if res.topology_preserved else (
-                f"; two or more of its vertices met, so its arrangement has {len(res.configuration.domains)} "
-                f"domains where the grid layout has {len(cfg.domains)}")
+                f"; two or more of its vertices met, so its arrangement is not the grid layout's "
+                f"({len(new.domains)} domains and {len(new.segments)} segments, against {len(cfg.domains)} "
+                f"and {len(cfg.segments)})")
             best = _evaluated(fam, res.theta, res.configuration, chk, t0,
                               f"the LP's mechanism on the {nodes} x {nodes} grid, polished by the NLP "
                               f"(IPOPT: {res.status}); the evaluator's values at the polished vertices" + merged)
