@@ -319,12 +319,13 @@ def _highs_least_norm(lp: LP) -> LPResult:
 def _clarabel_least_norm(lp: LP) -> LPResult:
     """``min |x|^2`` over the points of ``lp`` by Clarabel's own API (no cvxpy: a 6 ms import), then
     polished: the constraints active at Clarabel's point, taken as equalities, have one point of least
-    norm (``lstsq``). That point is the QP's minimiser when it satisfies ``lp`` to
-    :data:`TIGHT_FEASIBILITY` relative and the KKT conditions hold there: ``2 x + E' l + G_A' m = 0``
-    with ``m >= 0`` on the active inequalities (a row taken as active that is not would show as a
-    negative ``m``). Then it is returned whatever Clarabel's status (version 0.6 stops some of these
-    QPs with "insufficient progress" near the answer); else Clarabel's own point if Clarabel calls it
-    solved; else an error."""
+    norm (``lstsq``), the QP's minimiser to round-off when that active set is right. It is returned
+    when it satisfies ``lp`` to :data:`TIGHT_FEASIBILITY` relative and lies within
+    ``Tolerances.lp_active`` (relative) of Clarabel's point, whatever Clarabel's status (version 0.6
+    stops some of these QPs with "insufficient progress" near the answer): a row taken as active that
+    is not would move it further. Else Clarabel's own point if Clarabel calls it solved; else an error.
+    (Checking the signs of the multipliers instead fails on these degenerate faces: their active rows
+    are dependent, so the multipliers are not unique.)"""
     import clarabel
     from scipy import sparse
 
@@ -362,23 +363,12 @@ def _clarabel_least_norm(lp: LP) -> LPResult:
     active = h - G @ x <= TOLERANCES.lp_active * scale
     K, k = np.vstack([E, G[active]]), np.concatenate([e, h[active]])
     xp = np.linalg.lstsq(K, k, rcond=None)[0] if len(k) else np.zeros(n)
-    if lp.violation(xp) <= TIGHT_FEASIBILITY * scale and _kkt(K, len(e), xp):
+    near = float(np.abs(xp - x).max(initial=0.0)) <= TOLERANCES.lp_active * max(1.0, float(np.abs(x).max(initial=0.0)))
+    if near and lp.violation(xp) <= TIGHT_FEASIBILITY * scale:
         return LPResult("optimal", xp, float(np.dot(lp.c, xp)), "clarabel")
     if "Solved" not in status or "Almost" in status:  # not polished: only a point Clarabel calls solved
         return LPResult("error", backend="clarabel", message=f"Clarabel ended with {status}")
     return LPResult("optimal", x, float(np.dot(lp.c, x)), "clarabel")
-
-
-def _kkt(K: np.ndarray, n_eq: int, x: np.ndarray) -> bool:
-    """``x`` minimises ``|x|^2`` on the rows ``K`` (the first ``n_eq`` equalities, the others inequalities
-    ``<=`` held as equalities): multipliers solve ``K' l = -2 x`` to round-off and are ``>= 0`` on the
-    inequalities (to :data:`TIGHT_FEASIBILITY` relative to the largest)."""
-    if not len(K):
-        return bool(np.all(x == 0.0))
-    lam = np.linalg.lstsq(K.T, -2.0 * x, rcond=None)[0]
-    size = max(1.0, float(np.abs(x).max()), float(np.abs(lam).max()))
-    residual = float(np.abs(K.T @ lam + 2.0 * x).max())
-    return residual <= TIGHT_FEASIBILITY * size and bool(np.all(lam[n_eq:] >= -TIGHT_FEASIBILITY * size))
 
 
 #: Backends of :func:`least_norm`: Clarabel first (HiGHS's QP solver ended in "Solve error" on 6 of the
