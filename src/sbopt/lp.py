@@ -316,7 +316,7 @@ def _highs_least_norm(lp: LP) -> LPResult:
     return _highs_run(h, hp, model, lp)
 
 
-def _clarabel_least_norm(lp: LP, polish_upper: np.ndarray | None = None) -> LPResult:
+def _clarabel_least_norm(lp: LP) -> LPResult:
     """``min |x|^2`` over the points of ``lp`` by Clarabel's own API (no cvxpy: a 6 ms import), then
     polished: the constraints active at Clarabel's point, taken as equalities, have one point of least
     norm (``lstsq``), the QP's minimiser to round-off when that active set is right. It is returned
@@ -325,9 +325,7 @@ def _clarabel_least_norm(lp: LP, polish_upper: np.ndarray | None = None) -> LPRe
     stops some of these QPs with "insufficient progress" near the answer): a row taken as active that
     is not would move it further. Else Clarabel's own point if Clarabel calls it solved; else an error.
     (Checking the signs of the multipliers instead fails on these degenerate faces: their active rows
-    are dependent, so the multipliers are not unique.) ``polish_upper`` (default ``lp.row_upper``) are
-    the row upper bounds the polish holds the active rows to, and checks feasibility with: a face
-    thickened for the interior-point method is polished on the face itself."""
+    are dependent, so the multipliers are not unique.)"""
     import clarabel
     from scipy import sparse
 
@@ -336,16 +334,13 @@ def _clarabel_least_norm(lp: LP, polish_upper: np.ndarray | None = None) -> LPRe
     I = np.eye(n)
     eq = np.isfinite(lp.row_lower) & (lp.row_lower == lp.row_upper)
     E, e = A[eq], lp.row_lower[eq]
-    exact = lp if polish_upper is None else LP(lp.c, lp.A, lp.row_lower, np.asarray(polish_upper, float),
-                                               lp.col_lower, lp.col_upper)
-    le, rhs, rhs_p = [np.zeros((0, n))], [np.zeros(0)], [np.zeros(0)]  # rows G x <= h (h_p: the polish's)
-    for M, lo, up, up_p in ((A[~eq], lp.row_lower[~eq], lp.row_upper[~eq], exact.row_upper[~eq]),
-                            (I, lp.col_lower, lp.col_upper, lp.col_upper)):
+    le, rhs = [np.zeros((0, n))], [np.zeros(0)]  # rows G x <= h
+    for M, lo, up in ((A[~eq], lp.row_lower[~eq], lp.row_upper[~eq]), (I, lp.col_lower, lp.col_upper)):
         fin = np.isfinite(up)
-        le.append(M[fin]), rhs.append(up[fin]), rhs_p.append(up_p[fin])
+        le.append(M[fin]), rhs.append(up[fin])
         fin = np.isfinite(lo)
-        le.append(-M[fin]), rhs.append(-lo[fin]), rhs_p.append(-lo[fin])
-    G, h, h_p = np.vstack(le), np.concatenate(rhs), np.concatenate(rhs_p)
+        le.append(-M[fin]), rhs.append(-lo[fin])
+    G, h = np.vstack(le), np.concatenate(rhs)
     try:
         settings = clarabel.DefaultSettings()
         settings.verbose = False
@@ -366,10 +361,10 @@ def _clarabel_least_norm(lp: LP, polish_upper: np.ndarray | None = None) -> LPRe
         return LPResult("error", backend="clarabel", message=f"Clarabel ended with {status}")
     scale = max(1.0, float(np.abs(np.concatenate([e, h])).max(initial=0.0)))
     active = h - G @ x <= TOLERANCES.lp_active * scale
-    K, k = np.vstack([E, G[active]]), np.concatenate([e, h_p[active]])
+    K, k = np.vstack([E, G[active]]), np.concatenate([e, h[active]])
     xp = np.linalg.lstsq(K, k, rcond=None)[0] if len(k) else np.zeros(n)
     near = float(np.abs(xp - x).max(initial=0.0)) <= TOLERANCES.lp_active * max(1.0, float(np.abs(x).max(initial=0.0)))
-    if near and exact.violation(xp) <= TIGHT_FEASIBILITY * scale:
+    if near and lp.violation(xp) <= TIGHT_FEASIBILITY * scale:
         return LPResult("optimal", xp, float(np.dot(lp.c, xp)), "clarabel")
     if "Solved" not in status or "Almost" in status:  # not polished: only a point Clarabel calls solved
         return LPResult("error", backend="clarabel", message=f"Clarabel ended with {status}")
@@ -416,10 +411,7 @@ def least_norm(lp: LP, objective: float, backends: tuple[str, ...] = LEAST_NORM_
     scale = max([1.0] + [float(f.max()) for f in finite if f.size])
     messages = []
     for b in backends:
-        # Clarabel solves on the thickened face and polishes on the optimal face itself (c x <= optimum),
-        # so the cost of its answer is the optimum to round-off, not the optimum plus the slack
-        res = _clarabel_least_norm(face, np.concatenate([lp.row_upper, [objective]])) if b == "clarabel" \
-            else _LEAST_NORM[b](face)
+        res = _LEAST_NORM[b](face)
         if res.status == "optimal" and face.violation(res.x) > max(feas_tol, BACKENDS[b].feas_tol) * scale:
             messages.append(f"{b}: least-norm point violates the LP by {face.violation(res.x):.2e}")
             continue
