@@ -102,8 +102,8 @@ def test_double_half_x_at_aspect_0_7_reaches_the_x():
     paper's closed form, `theory.x_stress_ratio`, 1.710422 here, so the family's minimum within its
     bounds is at most that value. Where the NLP ends flips with changes of its start of about 1e-11:
     HiGHS's presolve setting, and whether the least-norm start forces cost the optimum or the optimum
-    plus 1e-11. Not strict: which side a change lands on is not a regression of the physics. That
-    changes no ranking, because x-half-x is below both."""
+    plus 1e-11 (it passes with the forces as kept). Not strict: which side a change lands on is not a
+    regression of the physics. That changes no ranking, because x-half-x is below both."""
     sc = frictional(0.7)
     res = FamilySolver(branched_family("double-half-x")).solve(sc)
     assert res.success
