@@ -201,13 +201,9 @@ def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: 
     status = "optimal" if n == 0 else res.status
     x = np.zeros(0) if n == 0 else res.x
     if status == "optimal" and x is not None:
-        viol = float(np.max(np.abs(A @ x - b))) if len(b) else 0.0
-        nn = list(layout.nonnegative)
-        if viol <= tol and (not nn or x[nn].min() >= -tol):
-            if nn:
-                x[nn] = np.maximum(x[nn], 0.0)
-            value = float(np.sum(x[layout.n_segments : layout.n_segments + len(layout.comp)]))
-            return StaticSolution(True, x * force_scale, value * force_scale, 0.0, status, determinate)
+        accepted = _accepted(A, b, x, layout, force_scale, tol, status, determinate)
+        if accepted is not None:
+            return accepted
     if not violation:
         return StaticSolution(False, None, None, float("nan"), status, determinate)
     return StaticSolution(False, None, None, least_violation(A, b, layout, force_scale), status, determinate)
@@ -230,14 +226,22 @@ def least_norm_forces(system: LinearSystem, layout: ForceLayout, force_scale: fl
     res = least_norm(_lp(A, b, layout, force_scale), solution.objective / force_scale)
     if res.status != "optimal":
         return None
-    x = res.x
+    return _accepted(A, b, res.x, layout, force_scale, tol, solution.status, solution.determinate)
+
+
+def _accepted(A: np.ndarray, b: np.ndarray, x: np.ndarray, layout: ForceLayout, force_scale: float, tol: float,
+              status: str, determinate: bool | None) -> StaticSolution | None:
+    """The realizable solution with forces ``force_scale * x`` when ``x`` balances ``A x = b`` to ``tol``
+    with ``N >= -tol`` (the normal forces then clipped to ``N >= 0``), else None: the one acceptance test
+    of the LP's vertex (:func:`realize`) and of the least-norm point (:func:`least_norm_forces`)."""
+    viol = float(np.max(np.abs(A @ x - b))) if len(b) else 0.0
     nn = list(layout.nonnegative)
-    if (len(b) and float(np.max(np.abs(A @ x - b))) > tol) or (nn and x[nn].min() < -tol):
-        return None  # held to the balance tolerance :func:`realize` accepts forces with
+    if not (viol <= tol and (not nn or x[nn].min() >= -tol)):  # NaN fails too
+        return None
     if nn:
         x[nn] = np.maximum(x[nn], 0.0)
     value = float(np.sum(x[layout.n_segments : layout.n_segments + len(layout.comp)]))
-    return StaticSolution(True, x * force_scale, value * force_scale, 0.0, solution.status, solution.determinate)
+    return StaticSolution(True, x * force_scale, value * force_scale, 0.0, status, determinate)
 
 
 def least_violation(A: np.ndarray, b: np.ndarray, layout: ForceLayout, force_scale: float = 1.0) -> float:
