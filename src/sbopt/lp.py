@@ -270,6 +270,12 @@ _SOLVE = {"highs": _highs, "clarabel": _clarabel}
 _RETRY = {"highs": lambda lp: _highs(lp, tight=True)}
 
 
+def _bound_scale(lp: LP) -> float:
+    """``max(1, |finite bounds|)``: the scale the answers' feasibility is checked relative to."""
+    finite = [np.abs(a[np.isfinite(a)]) for a in (lp.row_lower, lp.row_upper, lp.col_lower, lp.col_upper)]
+    return max([1.0] + [float(f.max()) for f in finite if f.size])
+
+
 def solve(lp: LP, backends: tuple[str, ...] = DEFAULT_BACKENDS, feas_tol: float = TOLERANCES.lp_feasibility) -> LPResult:
     """Solve ``lp`` with the first backend that gives a usable answer (see the module docstring).
 
@@ -280,8 +286,7 @@ def solve(lp: LP, backends: tuple[str, ...] = DEFAULT_BACKENDS, feas_tol: float 
     for b in backends:
         if b not in _SOLVE:
             raise ValueError(f"unknown LP backend {b!r}; known: {sorted(_SOLVE)}")
-    finite = [np.abs(a[np.isfinite(a)]) for a in (lp.row_lower, lp.row_upper, lp.col_lower, lp.col_upper)]
-    scale = max([1.0] + [float(f.max()) for f in finite if f.size])
+    scale = _bound_scale(lp)
     messages = []
     for b in backends:
         tries = [_SOLVE[b]] + ([_RETRY[b]] if b in _RETRY and _SOLVE[b] is _highs else [])
@@ -407,8 +412,7 @@ def least_norm(lp: LP, objective: float, backends: tuple[str, ...] = LEAST_NORM_
     face = LP(lp.c, np.vstack([np.asarray(lp.A, float).reshape(lp.shape), np.asarray(lp.c, float)[None, :]]),
               np.concatenate([lp.row_lower, [-np.inf]]), np.concatenate([lp.row_upper, [objective + slack]]),
               lp.col_lower, lp.col_upper)
-    finite = [np.abs(a[np.isfinite(a)]) for a in (face.row_lower, face.row_upper, face.col_lower, face.col_upper)]
-    scale = max([1.0] + [float(f.max()) for f in finite if f.size])
+    scale = _bound_scale(face)
     messages = []
     for b in backends:
         res = _LEAST_NORM[b](face)
