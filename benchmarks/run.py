@@ -261,8 +261,7 @@ def rank_rows(limits, profile_small: bool, timeout: float):
                     "error: best s - s_min (paper), >= 0")
         rows.append(_row(section="rank", case=case, method=f"sbopt rank --workers 2 (subprocess), {kind} cache",
                          runs=1, median_s=r["wall_s"], min_s=r["wall_s"], s_err=r.get("gap_to_s_min", ""),
-                         success=ok, note=note))
-        rows[-1]["peak_rss_mb"] = r.get("peak_rss_mb", float("nan"))
+                         success=ok, note=note, peak_rss_mb=r.get("peak_rss_mb", float("nan"))))
         print(f"rank {cells}/{refl} {kind}: {r['wall_s']:.1f} s", flush=True)
     profile = profile_rank(4, 3) if profile_small else None
     return rows, profile
@@ -403,12 +402,15 @@ def targets_of(rows, quick):
     """Issue 12's targets (and issue 8's on accuracy and the layout LP) against this run's rows."""
     t = []
     fam = [r for r in rows if r["section"] == "family optimum"]
-    base = {(r["case"], r["setting"].split("=")[1]): r for r in fam if r["method"].startswith("scipy SLSQP")}
+    def key(r):  # a row's case and tolerance ("ftol=1e-06" and "ipopt.tol=1e-06" give "1e-06")
+        return r["case"], r["setting"].split("=")[1]
+
+    base = {key(r): r for r in fam if r["method"].startswith("scipy SLSQP")}
     for lbl in ("cold", "warm"):
         sel = [r for r in fam if r["method"].startswith(f"CasADi NLP, {lbl}")]
         # where SLSQP fails (stays on the penalty, or does not converge) it is no baseline to be faster than
-        fair = [r for r in sel if base[(r["case"], r["setting"].split("=")[1])]["success"]]
-        hard = [r for r in fair if _calls(base[(r["case"], r["setting"].split("=")[1])]["note"]) > 3]
+        fair = [r for r in sel if base[key(r)]["success"]]
+        hard = [r for r in fair if _calls(base[key(r)]["note"]) > 3]
         sp_hard = [1 / r["ratio_to_baseline"] for r in hard]
         sp_all = [1 / r["ratio_to_baseline"] for r in fair]
         t.append((f"NLP ({lbl}) >= 10x faster than SLSQP where SLSQP needs > 3 evaluator calls",
