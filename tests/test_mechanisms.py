@@ -15,7 +15,7 @@ from math import comb
 import numpy as np
 import pytest
 
-from sbopt.mechanisms import _feasible, sign_patterns
+from sbopt.mechanisms import _feasible, faces, sign_patterns
 
 ZERO = 1e-12
 
@@ -112,3 +112,35 @@ def test_a_wall_row_on_a_band_hyperplane_with_the_opposite_orientation_is_merged
     assert _faces(vs, D, W) == _brute_force(v0, Z, D, W)
     alone = _faces(sign_patterns(v0, Z, D, np.zeros((0, D.shape[1])), ZERO), D, np.zeros((0, D.shape[1])))
     assert _faces(vs, D, W) == sorted(f + (-f[0],) for f in alone)
+
+
+@pytest.mark.parametrize("seed", [7, 8, 12])
+def test_each_face_has_the_same_signs_at_its_margin_point_and_its_central_point(seed):
+    """:func:`faces` gives every face's signs from its margin point (:meth:`Faces.slips`) and its reported
+    velocities from the central point; both are points of the one face, so the sign vectors agree, face
+    by face, and they are the brute force's (every sign vector, each margin LP solved from scratch)."""
+    rng = np.random.default_rng(seed)
+    v0, Z, D = _affine(rng, 4, 2)
+    W = -2.0 * D[:1] if seed == 12 else np.hstack([rng.standard_normal((2, 2)), rng.standard_normal((2, 1))])
+    fs = faces(v0, Z, D, W, ZERO)
+    at_margin = []
+    for i in range(len(fs)):
+        d, w = fs.slips(i)
+        s = np.concatenate([d, w])
+        at_margin.append(tuple(int(x) for x in np.where(np.abs(s) <= 1e-9, 0, np.sign(s))))
+        assert _faces([fs.central(i)], D, W) == [at_margin[-1]]
+    assert sorted(at_margin) == _brute_force(v0, Z, D, W)
+    assert _faces(sign_patterns(v0, Z, D, W, ZERO), D, W) == sorted(at_margin)
+
+
+def test_a_row_the_free_modes_do_not_change_takes_its_sign_at_v0():
+    """A band whose slip does not depend on the free mode (its row of ``D Z`` is zero) keeps the sign of
+    its slip at ``v0`` in every face, here 0 for a band that does not slip: the margin point may lie far
+    from ``v0``, and only the rows that define the arrangement are read there."""
+    v0 = np.array([0.0, 1.0])
+    Z = np.array([[1.0], [0.0]])
+    D = np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 2.0]])  # slip t, slip 0, slip 2 (constant)
+    fs = faces(v0, Z, D, np.zeros((0, 2)), ZERO)
+    assert len(fs) == 2
+    signs = sorted(tuple(int(x) for x in np.sign(fs.slips(i)[0])) for i in range(2))
+    assert signs == [(-1, 0, 1), (1, 0, 1)]

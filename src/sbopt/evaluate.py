@@ -31,7 +31,7 @@ import numpy as np
 
 from sbopt.configuration import Configuration, centroid
 from sbopt.kinematics import kinematic_system, slip_system, solve_kinematics, wall_slip_system
-from sbopt.mechanisms import sign_patterns
+from sbopt.mechanisms import faces
 from sbopt.scene import COMPRESSING_WALLS, Scene
 from sbopt.statics import is_determinate, least_norm_forces, realize, statics_system
 from sbopt.statics import least_violation as least_violation_lp
@@ -179,38 +179,43 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
     W = wall_slip_system(topo).matrix()
     frictional = scene.walls.frictional
     zero = vscale * tol.slip_sign
-    patterns = sign_patterns(kin.v0, kin.null, D, W if frictional else np.zeros((0, D.shape[1])),
-                             zero, max_mechanisms, tolerances=tol)
+    fs = faces(kin.v0, kin.null, D, W if frictional else np.zeros((0, D.shape[1])), zero, max_mechanisms,
+               tolerances=tol)
     best: tuple | None = None
     unrealized = []
-    for v in patterns:
-        seg_s = slip_signs(D @ v, zero)
-        con_s = slip_signs(W @ v, zero)
+    for i in range(len(fs)):
+        # a face's signs are those of its margin point; the velocities reported are its central point,
+        # computed below for the one face reported
+        seg_slip, wall_slip = fs.slips(i)
+        seg_s = slip_signs(seg_slip, zero)
+        con_s = slip_signs(wall_slip, zero) if frictional else np.zeros(len(topo.contacts), int)
         system, layout = statics_system(topo, config.normals, config.tangents, config.contact_lengths,
                                         seg_s, con_s, scene.mu, scene.wall_friction, scene.sigma_xx, frictional)
         # the rank of the balance and the least violation matter only for the mechanism reported
         sol = realize(system, layout, fscale, tol.balance, determinacy=False, violation=False)
         if sol.realizable:
             if best is None or sol.objective < best[0].objective - tol.roundoff * fscale:
-                best = (sol, v, layout, con_s, system)
+                best = (sol, i, layout, seg_s, con_s, system)
         else:
             unrealized.append((system, layout))
     notes = []
     if kin.dof:
-        notes.append(f"domain velocities not unique ({kin.dof} free mode(s)); examined {len(patterns)} "
+        notes.append(f"domain velocities not unique ({kin.dof} free mode(s)); examined {len(fs)} "
                      "slip-sign pattern(s) and kept the realizable mechanism of least dissipation")
     if best is None:
-        v = patterns[0]
+        v = fs.central(0)
+        seg_slip, wall_slip = fs.slips(0)
         violation = None if not least_violation else float(min(
             least_violation_lp(system.matrix(), np.asarray(system.rhs, float) / fscale, layout, fscale)
             for system, layout in unrealized))
         return Evaluation(True, False, kin.residual, kin.dof, velocities=v.reshape(-1, 2),
-                          segment_slip=D @ v, contact_slip=W @ v, mechanisms_examined=len(patterns),
+                          segment_slip=D @ v, contact_slip=W @ v, mechanisms_examined=len(fs),
                           notes=tuple(notes + ["no balanced forces with N >= 0 inside the friction cones"]),
-                          segment_signs=tuple(int(x) for x in slip_signs(D @ v, zero)),
-                          contact_signs=tuple(int(x) for x in slip_signs(W @ v, zero)),
+                          segment_signs=tuple(int(x) for x in slip_signs(seg_slip, zero)),
+                          contact_signs=tuple(int(x) for x in slip_signs(W @ v if not frictional else wall_slip, zero)),
                           **{**blank, "violation": violation})
-    sol, v, layout, con_s, system = best
+    sol, i_best, layout, seg_s, con_s, system = best
+    v = fs.central(i_best)
     determinate = is_determinate(system, layout)
     canon = None
     if not determinate:  # a face of optimal forces: report its least-norm point, not the LP's vertex
@@ -254,7 +259,7 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
         violation=0.0, dissipation=e, dissipation_rate=edot, stress_ratio=sigma_yy / scene.sigma_xx,
         stress_ratio_energy=1.0 + e, sigma_yy=sigma_yy, velocities=v.reshape(-1, 2), segment_slip=slip,
         segment_force=Nseg, contact_slip=wslip, contact_normal_force=Ncon, contact_friction=fric,
-        mechanisms_examined=len(patterns), statically_determinate=determinate, notes=tuple(notes),
-        segment_signs=tuple(int(x) for x in slip_signs(slip, zero)),
-        contact_signs=tuple(int(x) for x in con_s), force_layout=layout,
+        mechanisms_examined=len(fs), statically_determinate=determinate, notes=tuple(notes),
+        segment_signs=tuple(int(x) for x in seg_s),
+        contact_signs=tuple(int(x) for x in (con_s if frictional else slip_signs(wslip, zero))), force_layout=layout,
     )

@@ -33,11 +33,12 @@ def is_symbolic(x: Any) -> bool:
 
 def stack(values: Sequence[Any]):
     """A column of values: a float array if all are numeric, else a CasADi column."""
-    if any(is_symbolic(v) for v in values):
+    values = list(values)
+    if any(type(v).__module__.startswith("casadi") for v in {type(v): v for v in values}.values()):
         import casadi as ca
 
         return ca.vertcat(*values) if len(values) else ca.DM.zeros(0, 1)
-    return np.asarray([float(v) for v in values], dtype=float)
+    return np.array(values, dtype=float).reshape(len(values))
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: equality is identity, hash works
@@ -52,10 +53,8 @@ class LinearSystem:
 
     @classmethod
     def from_entries(cls, entries, rhs, shape) -> "LinearSystem":
-        entries = list(entries)
-        rows = np.array([e[0] for e in entries], dtype=int)
-        cols = np.array([e[1] for e in entries], dtype=int)
-        return cls(rows, cols, stack([e[2] for e in entries]), stack(list(rhs)), tuple(shape))
+        rows, cols, vals = (list(c) for c in zip(*entries)) if entries else ([], [], [])
+        return cls(np.array(rows, dtype=int), np.array(cols, dtype=int), stack(vals), stack(list(rhs)), tuple(shape))
 
     @property
     def symbolic(self) -> bool:

@@ -14,9 +14,17 @@ Faces are enumerated depth first, each partial pattern checked by a small LP
 (:mod:`sbopt.lp`, HiGHS) that maximises the margin of the strict inequalities. A child whose
 new row the parent's optimal point keeps with at least the parent's margin has that point as its
 own optimum, so its LP is not run (about a third of the LPs of a ranking's evaluations).
+
+:func:`faces` returns the faces with the margin LP's point of each (every slip of the face at
+least that margin away from zero: its signs are the face's) and computes the *central* point, the
+one nearest ``v0``, only for the faces asked for (:meth:`Faces.central`, one LP each): the
+evaluator needs only the signs of every face and the velocities of the one it reports.
+:func:`sign_patterns` is every face's central point.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -24,7 +32,7 @@ from sbopt.lp import LP
 from sbopt.lp import solve as solve_lp
 from sbopt.tolerances import DEFAULT, TINY, Tolerances
 
-__all__ = ["sign_patterns"]
+__all__ = ["sign_patterns", "faces", "Faces"]
 
 
 def _linprog(c, A_ub, b_ub, A_eq, b_eq, bounds):
@@ -167,47 +175,78 @@ def _central(G, c, signs, margin, bound):
     return None if res is None else res[0][:m] - res[0][m:]
 
 
-def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096,
-                  tolerances: Tolerances = DEFAULT) -> list[np.ndarray]:
-    """One velocity field per face of the slip-sign arrangement.
+@dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
+class Faces:
+    """The faces of a slip-sign arrangement (:func:`faces`): one sign pattern each, in the order of the
+    depth-first enumeration.
 
-    Parameters
-    ----------
-    v0, Z : particular solution and null-space basis of the kinematics.
-    D, W : band-slip and wall-slip operators (rows); ``W`` may have no rows.
-    zero_tol : a slip below this is zero (velocity units).
-    tolerances : ``roundoff`` (a row the free modes do not change, relative to its norm) and
-        ``hyperplane`` (two slip hyperplanes that are one).
-
-    Returns
-    -------
-    list of velocity vectors ``v0 + Z t``, one per face (just ``[v0]`` without free modes);
-    the point of each face is the one nearest ``v0`` (least ``|t|_1``) whose slips keep half
-    the face's largest margin, so velocities stay of the order of the wall velocities.
-
-    Examples
-    --------
-    One free mode, one band whose slip is ``t``: two faces, slip > 0 and slip < 0.
-
-    >>> vs = sign_patterns(np.zeros(1), np.eye(1), np.eye(1), np.zeros((0, 1)), 1e-12)
-    >>> sorted(float(np.sign(v[0])) for v in vs)
-    [-1.0, 1.0]
+    ``points[i]`` is a velocity field inside face ``i`` whose slips keep the face's largest margin (the
+    margin LP's optimum): its slip signs are the face's. :meth:`central` gives the face's reported
+    velocity field, the one nearest ``v0``.
     """
+
+    v0: np.ndarray
+    Z: np.ndarray
+    points: tuple  # one velocity vector per face
+    D: np.ndarray | None = None
+    W: np.ndarray | None = None
+    _free: tuple = (None, None)  # the rows of D and of W that the free modes change
+    _G: np.ndarray | None = None
+    _c: np.ndarray | None = None
+    _prefixes: tuple = ()
+    _margins: tuple = ()
+    _scale: float = 1.0
+    _bound: float = 1.0
+
+    def __len__(self) -> int:
+        return len(self.points)
+
+    def slips(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """The band slips and wall slips that give face ``i`` its signs: at ``points[i]`` for the rows
+        the free modes change, at ``v0`` for the others (which the free modes change by round-off only,
+        and a margin point far from ``v0`` could push past the zero tolerance)."""
+        v = self.points[i]
+        out = []
+        for M, free in zip((self.D, self.W), self._free):
+            if M is None:
+                out.append(np.zeros(0))
+                continue
+            x = M @ v
+            if free is not None:
+                x = np.where(free, x, M @ self.v0)
+            out.append(x)
+        return out[0], out[1]
+
+    def central(self, i: int) -> np.ndarray:
+        """Face ``i``'s point nearest ``v0`` (least ``|t|_1``) whose slips keep half the face's largest
+        margin, so velocities stay of the order of the wall velocities (one LP; the margin LP's point
+        where that LP gives no answer, and ``v0`` itself without free modes)."""
+        if self._G is None:
+            return self.points[i]
+        t = _central(self._G, self._c, list(self._prefixes[i]), min(self._margins[i][1], self._scale) / 2, self._bound)
+        return self.v0 + self.Z @ (self._margins[i][0] if t is None else t)
+
+
+def faces(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096, tolerances: Tolerances = DEFAULT) -> Faces:
+    """The faces of the slip-sign arrangement of ``v = v0 + Z t`` (arguments as :func:`sign_patterns`),
+    each with the margin LP's point; the central points are computed on demand (:class:`Faces`)."""
     v0 = np.asarray(v0, float)
+    D, W = np.asarray(D, float), np.asarray(W, float)
     if Z.shape[1] == 0:
-        return [v0]
-    rows, allowed = [], []
+        return Faces(v0, Z, (v0,), D, W)
+    rows, allowed, free = [], [], []
     for M, options in ((D, (1, -1)), (W, (1, 0, -1))):
-        if M.shape[0] == 0:
-            continue
         G = M @ Z
         c = M @ v0
+        mask = np.zeros(M.shape[0], bool)
         for i in range(M.shape[0]):
             if np.linalg.norm(G[i]) > tolerances.roundoff * max(1.0, np.linalg.norm(M[i])):
                 rows.append((G[i], c[i]))
                 allowed.append(options)
+                mask[i] = True
+        free.append(mask)
     if not rows:
-        return [v0]
+        return Faces(v0, Z, (v0,), D, W)
     # identical hyperplanes (the segments of one straight band often share their slip) are one
     # hyperplane; proportional ones with the opposite orientation too
     G, c, allowed = _distinct_hyperplanes(rows, allowed, tolerances.hyperplane)
@@ -242,13 +281,42 @@ def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096,
         raise RuntimeError(
             f"more than {max_patterns} slip-sign patterns: the layout has too many free velocity modes"
         )
-    # each face's point is chosen only once the enumeration is known to finish: a layout with too many
-    # faces is refused after the cheap margin LPs, without one central-point LP per face found so far
-    out = []
-    for prefix, r in leaves:
-        t = _central(G, c, prefix, min(r[1], scale) / 2, bound)
-        out.append(v0 + Z @ (r[0] if t is None else t))
-    return out or [v0]
+    if not leaves:
+        return Faces(v0, Z, (v0,), D, W)
+    return Faces(v0, Z, tuple(v0 + Z @ r[0] for _, r in leaves), D, W, tuple(free), G, c,
+                 tuple(tuple(p) for p, _ in leaves), tuple(r for _, r in leaves), float(scale), float(bound))
+
+
+def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096,
+                  tolerances: Tolerances = DEFAULT) -> list[np.ndarray]:
+    """One velocity field per face of the slip-sign arrangement: every face's central point (:func:`faces`).
+
+    Parameters
+    ----------
+    v0, Z : particular solution and null-space basis of the kinematics.
+    D, W : band-slip and wall-slip operators (rows); ``W`` may have no rows.
+    zero_tol : a slip below this is zero (velocity units).
+    max_patterns : more faces than this raise ``RuntimeError`` (after the margin LPs, before any
+        central point is computed).
+    tolerances : ``roundoff`` (a row the free modes do not change, relative to its norm) and
+        ``hyperplane`` (two slip hyperplanes that are one).
+
+    Returns
+    -------
+    list of velocity vectors ``v0 + Z t``, one per face (just ``[v0]`` without free modes);
+    the point of each face is the one nearest ``v0`` (least ``|t|_1``) whose slips keep half
+    the face's largest margin, so velocities stay of the order of the wall velocities.
+
+    Examples
+    --------
+    One free mode, one band whose slip is ``t``: two faces, slip > 0 and slip < 0.
+
+    >>> vs = sign_patterns(np.zeros(1), np.eye(1), np.eye(1), np.zeros((0, 1)), 1e-12)
+    >>> sorted(float(np.sign(v[0])) for v in vs)
+    [-1.0, 1.0]
+    """
+    fs = faces(v0, Z, D, W, zero_tol, max_patterns, tolerances)
+    return [fs.central(i) for i in range(len(fs))]
 
 
 def _distinct_hyperplanes(rows, allowed, hyp: float):
