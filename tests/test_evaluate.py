@@ -235,3 +235,32 @@ def test_indeterminate_forces_are_invariant_under_the_box_symmetries_and_relabel
     _, forces_r = _forces_by_midpoint(sc, bands[::-1])
     for key, N in forces.items():
         assert forces_r[key] == pytest.approx(N, abs=1e-9 * scale)
+
+
+@pytest.mark.parametrize("mu_w, name", [
+    (0.0, "lattice 4x4"), (0.0, "path BL-R-T-L-BR + mirror"), (0.12, "X"), (0.12, "path BL-T-B-T-BR + mirror"),
+    (0.12, "path BL-R-T-L-BR + mirror"), (0.12, "lattice 3x3"),
+])
+def test_farkas_certificates_change_nothing_the_evaluator_reports(monkeypatch, mu_w, name):
+    """The evaluator decides many unrealizable slip-sign faces by a Farkas certificate of an earlier face
+    (``sbopt.evaluate.CERTIFICATES``) instead of solving their statics LP. The second method: every LP
+    solved (``CERTIFICATES = 0``). Both must report the same layout verdict, mechanism, velocities, e and
+    least violation; these starts of the 4x4 / 3 ranking have 11 to 73 faces, realizable or not, with
+    frictionless and frictional walls, and certificates decide 1 to 56 of them."""
+    import sbopt.evaluate as ev_mod
+    from sbopt.search.generate import generate_families
+
+    sc = Scene.from_aspect(0.6, mu=0.2176 if mu_w == 0 else 0.226, wall_friction=mu_w)
+    fam = {f.name: f for f in generate_families(4, 3)}[name]
+    cfg = fam.configuration(np.asarray(fam.theta0), sc.box)
+    a = evaluate(sc, cfg)
+    monkeypatch.setattr(ev_mod, "CERTIFICATES", 0)
+    b = evaluate(sc, cfg)
+    assert a.realizable == b.realizable and a.mechanisms_examined == b.mechanisms_examined > 1
+    assert a.segment_signs == b.segment_signs and a.contact_signs == b.contact_signs
+    assert np.allclose(a.velocities, b.velocities, rtol=0, atol=1e-12)
+    if a.realizable:
+        assert a.dissipation == pytest.approx(b.dissipation, rel=1e-12, abs=1e-15)
+        assert np.allclose(a.segment_force, b.segment_force, rtol=1e-9, atol=1e-12)
+    else:
+        assert a.violation == pytest.approx(b.violation, rel=1e-9, abs=1e-12)

@@ -127,3 +127,46 @@ def test_least_norm_on_the_reference_lps_agrees_across_backends_and_column_order
             by_highs += 1
         checked += 1
     assert checked > 30 and by_highs > 20
+
+
+def test_farkas_certificates_of_the_reference_lps():
+    """Every stored LP that linprog (interior point, a second method) finds infeasible comes back from
+    HiGHS with a certificate that :func:`sbopt.lp.proves_infeasible` accepts, and no certificate proves a
+    feasible one infeasible (Farkas: a point that meets the rows and bounds, here linprog's optimum,
+    keeps the two ranges of ``y . A x`` overlapping for every ``y``). Each infeasible LP's certificate is
+    tried on every feasible LP of the same shape, and random multipliers on every feasible LP."""
+    lps = _stored()
+    rng = np.random.default_rng(0)
+    rays, feasible = [], []
+    for lp in lps:
+        ref = _linprog(lp)
+        res = lpmod.solve(lp, backends=("highs",))
+        if ref.status == 2:
+            assert res.status == "infeasible"
+            if res.ray is not None:
+                assert lpmod.proves_infeasible(lp, res.ray)
+                rays.append(res.ray)
+        else:
+            feasible.append(lp)
+    assert len(rays) > 5 and len(feasible) > 10
+    for lp in feasible:
+        m = lp.shape[0]
+        tries = [y for y in rays if y.shape == (m,)] + [rng.standard_normal(m) for _ in range(20)]
+        assert not any(lpmod.proves_infeasible(lp, y) for y in tries)
+
+
+def test_a_certificate_proves_a_hand_derived_infeasible_lp_and_not_a_loosened_one():
+    """``x1 + 2 x2 <= -1`` with ``x >= 0`` is infeasible: ``y = -1`` gives ``r = (-1, -2) <= 0``, so
+    ``y . A x = r . x <= 0`` over the bounds, while ``y z >= 1`` over ``z <= -1``: ranges 1 apart (a
+    positive ``y`` mirrors it: ``r . x >= 0`` against ``y z <= -y``).
+    Loosened to ``x >= -1``, ``x = (-1, 0)`` meets the row, and the same ``y`` proves nothing."""
+    A = np.array([[1.0, 2.0]])
+    lp = lpmod.LP(np.zeros(2), A, np.array([-np.inf]), np.array([-1.0]), np.zeros(2), np.full(2, np.inf))
+    assert lpmod.proves_infeasible(lp, np.array([-1.0])) and lpmod.proves_infeasible(lp, np.array([2.0]))
+    assert not lpmod.proves_infeasible(lp, np.array([0.0]))
+    loose = lpmod.LP(np.zeros(2), A, np.array([-np.inf]), np.array([-1.0]), np.full(2, -1.0), np.full(2, np.inf))
+    assert not lpmod.proves_infeasible(loose, np.array([-1.0]))
+    assert lpmod.solve(loose).status == "optimal"
+    # a row only 1e-9 out of reach is within the certificate gap: not proved (HiGHS's 1e-7 would accept it)
+    near = lpmod.LP(np.zeros(2), A, np.array([-np.inf]), np.array([-1e-9]), np.zeros(2), np.full(2, np.inf))
+    assert not lpmod.proves_infeasible(near, np.array([-1.0]))

@@ -24,6 +24,7 @@ Examples
 from __future__ import annotations
 
 import logging
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -37,9 +38,15 @@ from sbopt.statics import is_determinate, least_norm_forces, realize, statics_sy
 from sbopt.statics import least_violation as least_violation_lp
 from sbopt.tolerances import DEFAULT, Tolerances
 
-__all__ = ["Evaluation", "evaluate", "slip_signs"]
+__all__ = ["Evaluation", "evaluate", "slip_signs", "CERTIFICATES"]
 
 log = logging.getLogger("sbopt")
+
+#: Farkas certificates of unrealizable slip-sign faces the evaluator keeps and tries on the next faces
+#: before it solves their statics LP (most recently useful first). Neighbouring faces differ in a few
+#: friction directions, and one obstruction often rules out many of them: measured on an 8x8 / 6 mirror
+#: pair's 1649 unrealizable faces, 4 certificates decided 1139 without an LP. 0 solves every LP.
+CERTIFICATES = 4
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
@@ -183,6 +190,7 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
                tolerances=tol)
     best: tuple | None = None
     unrealized = []
+    certs: deque = deque(maxlen=max(CERTIFICATES, 1))
     for i in range(len(fs)):
         # a face's signs are those of its margin point; the velocities reported are its central point,
         # computed below for the one face reported
@@ -192,7 +200,13 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
         system, layout = statics_system(topo, config.normals, config.tangents, config.contact_lengths,
                                         seg_s, con_s, scene.mu, scene.wall_friction, scene.sigma_xx, frictional)
         # the rank of the balance and the least violation matter only for the mechanism reported
-        sol = realize(system, layout, fscale, tol.balance, determinacy=False, violation=False)
+        sol = realize(system, layout, fscale, tol.balance, determinacy=False, violation=False, certificates=certs)
+        if sol.certificate is not None and CERTIFICATES:
+            for k, old in enumerate(certs):  # most recently useful first
+                if old is sol.certificate:
+                    del certs[k]
+                    break
+            certs.appendleft(sol.certificate)
         if sol.realizable:
             if best is None or sol.objective < best[0].objective - tol.roundoff * fscale:
                 best = (sol, i, layout, seg_s, con_s, system)

@@ -21,7 +21,10 @@ simplex vertex is not (Clarabel by its own API, polished on its active set; HiGH
 fallback). The statics uses it for the forces of an indeterminate layout.
 
 Statuses are ``"optimal"``, ``"infeasible"``, ``"unbounded"`` (a result, not an error) or
-``"error"`` when no backend gave a usable answer (the ``message`` says why).
+``"error"`` when no backend gave a usable answer (the ``message`` says why). An infeasible answer of
+HiGHS carries its Farkas certificate (``LPResult.ray``) when :func:`proves_infeasible` confirms it:
+a caller with many LPs that differ in a few coefficients (the statics of the slip-sign faces) tries
+the certificates it has before it solves.
 
 Examples
 --------
@@ -47,7 +50,8 @@ import numpy as np
 
 from sbopt.tolerances import DEFAULT as TOLERANCES
 
-__all__ = ["LP", "LPResult", "Backend", "BACKENDS", "solve", "least_norm", "DEFAULT_BACKENDS"]
+__all__ = ["LP", "LPResult", "Backend", "BACKENDS", "solve", "least_norm", "proves_infeasible", "first_proof", "DEFAULT_BACKENDS",
+           "CERTIFICATE_GAP"]
 
 log = logging.getLogger("sbopt")
 
@@ -95,6 +99,83 @@ class LPResult:
     objective: float | None = None
     backend: str = ""
     message: str = ""
+    #: for ``"infeasible"``: row multipliers ``y`` that prove it (:func:`proves_infeasible`), or None
+    ray: np.ndarray | None = field(default=None, repr=False)
+
+
+#: A certificate proves an LP infeasible only when it keeps every point within this of feasibility
+#: (rows and bounds, in the LP's units) out too (:func:`proves_infeasible`): as loose as HiGHS's own
+#: feasibility tolerance, so a certified LP is one HiGHS would not call feasible either.
+CERTIFICATE_GAP = 1e-7
+
+
+def _ranges(coef: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per row of ``coef``, ``[min, max]`` of ``coef . x`` over ``lo <= x <= hi`` (a zero coefficient of an
+    infinite bound adds 0)."""
+    with np.errstate(invalid="ignore"):
+        low = np.where(coef > 0, coef * lo, np.where(coef < 0, coef * hi, 0.0))
+        high = np.where(coef > 0, coef * hi, np.where(coef < 0, coef * lo, 0.0))
+    return low.sum(axis=-1), high.sum(axis=-1)
+
+
+def first_proof(lp: LP, certificates, gap: float = CERTIFICATE_GAP) -> int | None:
+    """The index of the first of ``certificates`` (row multiplier vectors) that proves ``lp`` infeasible
+    (:func:`proves_infeasible`), or None; vectors of another length prove nothing."""
+    m, n = lp.shape
+    ys = [np.asarray(y, float) for y in certificates]
+    idx = [i for i, y in enumerate(ys) if y.shape == (m,)]
+    if not idx or m == 0:
+        return None
+    Y = np.array([ys[i] for i in idx])
+    A = np.asarray(lp.A, float).reshape(m, n)
+    R = Y @ A
+    y1 = np.abs(Y).sum(axis=1)
+    R = np.where(np.abs(R) <= 1e-12 * y1[:, None] * max(1.0, float(np.abs(A).max(initial=0.0))), 0.0, R)
+    col_lo, col_hi = _ranges(R, np.asarray(lp.col_lower, float), np.asarray(lp.col_upper, float))
+    row_lo, row_hi = _ranges(Y, np.asarray(lp.row_lower, float), np.asarray(lp.row_upper, float))
+    with np.errstate(invalid="ignore"):  # inf - inf (both ranges unbounded) is NaN: not apart
+        apart = np.fmax(row_lo - col_hi, col_lo - row_hi)
+        ok = np.isfinite(y1) & (y1 > 0) & (apart > gap * (y1 + np.abs(R).sum(axis=1)))
+    hit = np.flatnonzero(ok)
+    return idx[int(hit[0])] if hit.size else None
+
+
+def proves_infeasible(lp: LP, y, gap: float = CERTIFICATE_GAP) -> bool:
+    """Does ``y``, one multiplier per row, prove that no ``x`` meets ``lp``'s rows and bounds? (Farkas)
+
+    For ``x`` inside the column bounds, ``y . (A x) = r . x`` with ``r = A^T y`` lies in the range of
+    ``r . x`` over the bounds; for ``x`` that meets the rows it lies in the range of ``y . z`` over
+    ``row_lower <= z <= row_upper``. When the two ranges are apart, no ``x`` does both. A point that
+    misses the rows and bounds by at most ``gap`` moves each range by at most ``gap`` times ``|y|_1`` and
+    ``|r|_1``, so the ranges must be apart by more than ``gap (|y|_1 + |r|_1)``: then such points are
+    ruled out too. An ``|r_j|`` below ``1e-12 |y|_1 max|A|`` counts as zero: the round-off of a column
+    the certificate cancels, which would otherwise meet an infinite bound.
+
+    Examples
+    --------
+    ``x1 + x2 = -1`` and ``x1 - x2 = 0`` with ``x >= 0``: ``y = (-1, 0)`` gives ``r = (-1, -1)``, so
+    ``r . x <= 0 < 1 = y . (-1, 0)``; ``y = (0, 1)`` gives ``r = (1, -1)``, whose range over ``x >= 0``
+    is everything.
+
+    >>> lp = LP(np.zeros(2), np.array([[1.0, 1.0], [1.0, -1.0]]), np.array([-1.0, 0.0]), np.array([-1.0, 0.0]),
+    ...         np.zeros(2), np.full(2, np.inf))
+    >>> proves_infeasible(lp, np.array([-1.0, 0.0])), proves_infeasible(lp, np.array([0.0, 1.0]))
+    (True, False)
+    """
+    y = np.asarray(y, float)
+    return bool(np.all(np.isfinite(y))) and first_proof(lp, [y], gap) is not None
+
+
+def _dual_ray(h, lp: LP) -> np.ndarray | None:
+    """HiGHS's Farkas certificate of the LP it just called infeasible, if it has one and it proves it."""
+    try:
+        out = h.getDualRay()
+    except (TypeError, AttributeError, RuntimeError):  # pragma: no cover - highspy without this call
+        return None
+    if not (isinstance(out, tuple) and len(out) == 3 and out[1]):
+        return None
+    y = np.array(out[2], float)
+    return y if proves_infeasible(lp, y) else None
 
 
 @dataclass(frozen=True)
@@ -222,7 +303,7 @@ def _highs_run(h, hp, model, lp: LP) -> LPResult:
         x = np.array(h.getSolution().col_value, float)
         return LPResult("optimal", x, float(np.dot(lp.c, x)), "highs")
     if st == hp.HighsModelStatus.kInfeasible:
-        return LPResult("infeasible", backend="highs")
+        return LPResult("infeasible", backend="highs", ray=_dual_ray(h, lp))
     if st == hp.HighsModelStatus.kUnbounded:
         return LPResult("unbounded", backend="highs")
     return LPResult("error", backend="highs", message=f"HiGHS ended with {h.modelStatusToString(st)}")

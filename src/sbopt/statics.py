@@ -24,14 +24,15 @@ one of least Euclidean norm.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Iterable
 
 import numpy as np
 
 from sbopt.configuration import Topology
 from sbopt.linear import LinearSystem
 from sbopt.lp import LP
-from sbopt.lp import least_norm
+from sbopt.lp import first_proof, least_norm
 from sbopt.lp import solve as solve_lp
 from sbopt.scene import COMPRESSING_WALLS
 from sbopt.tolerances import DEFAULT
@@ -145,6 +146,9 @@ class StaticSolution:
     violation: float
     status: str
     determinate: bool | None
+    #: an infeasible LP's Farkas certificate (:func:`sbopt.lp.proves_infeasible`): HiGHS's, or the one of
+    #: ``realize``'s ``certificates`` that proved it; None otherwise
+    certificate: np.ndarray | None = field(default=None, repr=False)
 
 
 def _lp(A: np.ndarray, b: np.ndarray, layout: ForceLayout, force_scale: float) -> LP:
@@ -178,7 +182,8 @@ def is_determinate(system: LinearSystem, layout: ForceLayout) -> bool:
 
 
 def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: float = DEFAULT.balance,
-            determinacy: bool = True, violation: bool = True) -> StaticSolution:
+            determinacy: bool = True, violation: bool = True,
+            certificates: Iterable[np.ndarray] = ()) -> StaticSolution:
     """Solve the realizability LP: ``A f = b``, ``N >= 0``, friction cones; minimise ``sum N_c``.
 
     Returns the forces of least compressing-wall force when realizable; otherwise
@@ -190,23 +195,34 @@ def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: 
     :func:`is_determinate` gives it); ``violation=False`` skips the least-violation LP of an
     unrealizable mechanism (``violation`` is then NaN). The evaluator needs both only for the
     mechanism it reports.
+
+    ``certificates``: Farkas certificates of earlier LPs of the same shape (another slip-sign face of
+    the layout: a few columns differ). One that proves this LP infeasible
+    (:func:`sbopt.lp.proves_infeasible`, which keeps every point within its gap of feasibility out, so
+    no point this function would accept either) decides without solving; it comes back as
+    ``certificate``, and so does HiGHS's when the LP is solved and infeasible.
     """
     A = system.matrix()  # dimensionless coefficients; the unknowns are scaled: f = force_scale * x
     b = np.asarray(system.rhs, float) / force_scale
     n = layout.size
     determinate = (bool(np.linalg.matrix_rank(A) == n) if n else True) if determinacy else None
-    res = solve_lp(_lp(A, b, layout, force_scale)) if n else None
+    lp = _lp(A, b, layout, force_scale) if n else None
+    certificates = list(certificates)
+    k = None if lp is None or not certificates else first_proof(lp, certificates)
+    proof = None if k is None else certificates[k]
+    res = solve_lp(lp) if n and proof is None else None
     if res is not None and res.status == "error":
         raise RuntimeError(f"statics LP: no solver gave an answer ({res.message})")
-    status = "optimal" if n == 0 else res.status
-    x = np.zeros(0) if n == 0 else res.x
+    status = "optimal" if n == 0 else ("infeasible" if proof is not None else res.status)
+    x = np.zeros(0) if n == 0 else (None if res is None else res.x)
     if status == "optimal" and x is not None:
         accepted = _accepted(A, b, x, layout, force_scale, tol, status, determinate)
         if accepted is not None:
             return accepted
-    if not violation:
-        return StaticSolution(False, None, None, float("nan"), status, determinate)
-    return StaticSolution(False, None, None, least_violation(A, b, layout, force_scale), status, determinate)
+    if proof is None and res is not None and res.status == "infeasible":
+        proof = res.ray
+    least = float("nan") if not violation else least_violation(A, b, layout, force_scale)
+    return StaticSolution(False, None, None, least, status, determinate, proof)
 
 
 def least_norm_forces(system: LinearSystem, layout: ForceLayout, force_scale: float,
