@@ -57,15 +57,18 @@ def _merge_segments(bands, tol):
     """Segments of the bands with zero-length ones and repeated ones (both ends within ``tol`` of a
     kept segment's ends) removed: the bands merged."""
     out: list = []
+    starts, ends = np.zeros((0, 2)), np.zeros((0, 2))  # the kept segments' ends, for one test against all
     for band in bands:
         for p, q in zip(band[:-1], band[1:]):
             p, q = np.asarray(p, float), np.asarray(q, float)
             if np.hypot(*(q - p)) <= tol:
                 continue
-            if any(max(np.hypot(*(p - a)), np.hypot(*(q - b))) <= tol or max(np.hypot(*(p - b)), np.hypot(*(q - a))) <= tol
-                   for a, b in out):
+            same = np.maximum(np.hypot(*(p - starts).T), np.hypot(*(q - ends).T)) <= tol
+            flipped = np.maximum(np.hypot(*(p - ends).T), np.hypot(*(q - starts).T)) <= tol
+            if np.any(same | flipped):
                 continue
             out.append((p, q))
+            starts, ends = np.vstack([starts, p]), np.vstack([ends, q])
     return [[tuple(p), tuple(q)] for p, q in out]
 
 
