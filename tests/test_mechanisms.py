@@ -144,3 +144,20 @@ def test_a_row_the_free_modes_do_not_change_takes_its_sign_at_v0():
     assert len(fs) == 2
     signs = sorted(tuple(int(x) for x in np.sign(fs.slips(i)[0])) for i in range(2))
     assert signs == [(-1, 0, 1), (1, 0, 1)]
+
+
+@pytest.mark.parametrize("k", [1e-150, 3.1e-151, 1e150])
+def test_the_faces_do_not_depend_on_the_velocity_scale(k):
+    """Scaling ``v0`` and the zero slip by ``k`` (a box ``k`` times as large) scales every slip by ``k``
+    and changes no face (invariance). Before the enumeration ran in a unit of its own, a box 1e-150
+    wide lost faces: its hyperplane offsets, about 1e-150, were compared with absolute tolerances, and
+    the X with frictional walls had 2 faces instead of 5."""
+    rng = np.random.default_rng(13)
+    v0, Z, D = _affine(rng, 4, 2)
+    W = np.hstack([rng.standard_normal((2, 2)), rng.standard_normal((2, 1))])
+    one = faces(v0, Z, D, W, ZERO)
+    big = faces(k * v0, Z, D, W, k * ZERO)
+    assert len(big) == len(one) == len(_brute_force(v0, Z, D, W))
+    for i in range(len(one)):
+        assert np.allclose(big.central(i), k * one.central(i), rtol=1e-9, atol=1e-12 * k)
+        assert np.allclose(big.points[i], k * one.points[i], rtol=1e-9, atol=1e-12 * k)

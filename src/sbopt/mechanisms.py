@@ -197,6 +197,7 @@ class Faces:
     _margins: tuple = ()
     _scale: float = 1.0
     _bound: float = 1.0
+    _unit: float = 1.0  # the margin LPs' velocity unit (t = _unit * t')
 
     def __len__(self) -> int:
         return len(self.points)
@@ -224,7 +225,7 @@ class Faces:
         if self._G is None:
             return self.points[i]
         t = _central(self._G, self._c, list(self._prefixes[i]), min(self._margins[i][1], self._scale) / 2, self._bound)
-        return self.v0 + self.Z @ (self._margins[i][0] if t is None else t)
+        return self._unit * (self.v0 / self._unit + self.Z @ (self._margins[i][0] if t is None else t))
 
 
 def faces(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096, tolerances: Tolerances = DEFAULT) -> Faces:
@@ -234,6 +235,10 @@ def faces(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096, tolerances: To
     D, W = np.asarray(D, float), np.asarray(W, float)
     if Z.shape[1] == 0:
         return Faces(v0, Z, (v0,), D, W)
+    # velocities far from 1 (a box 1e-150 wide) are enumerated in a unit of their own, a power of two
+    # (exact): the hyperplanes' offsets are compared, and HiGHS works, with absolute tolerances
+    unit = _unit_of(zero_tol)
+    v0_user, v0, zero_tol = v0, v0 / unit, zero_tol / unit
     rows, allowed, free = [], [], []
     for M, options in ((D, (1, -1)), (W, (1, 0, -1))):
         G = M @ Z
@@ -246,7 +251,7 @@ def faces(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096, tolerances: To
                 mask[i] = True
         free.append(mask)
     if not rows:
-        return Faces(v0, Z, (v0,), D, W)
+        return Faces(v0_user, Z, (v0_user,), D, W)
     # identical hyperplanes (the segments of one straight band often share their slip) are one
     # hyperplane; proportional ones with the opposite orientation too
     G, c, allowed = _distinct_hyperplanes(rows, allowed, tolerances.hyperplane)
@@ -282,9 +287,18 @@ def faces(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096, tolerances: To
             f"more than {max_patterns} slip-sign patterns: the layout has too many free velocity modes"
         )
     if not leaves:
-        return Faces(v0, Z, (v0,), D, W)
-    return Faces(v0, Z, tuple(v0 + Z @ r[0] for _, r in leaves), D, W, tuple(free), G, c,
-                 tuple(tuple(p) for p, _ in leaves), tuple(r for _, r in leaves), float(scale), float(bound))
+        return Faces(v0_user, Z, (v0_user,), D, W)
+    return Faces(v0_user, Z, tuple(unit * (v0 + Z @ r[0]) for _, r in leaves), D, W, tuple(free), G, c,
+                 tuple(tuple(p) for p, _ in leaves), tuple(r for _, r in leaves), float(scale), float(bound), unit)
+
+
+def _unit_of(zero_tol: float) -> float:
+    """1 for the velocity scales of ordinary boxes (the zero slip ``zero_tol`` is 1e-8 of that scale:
+    between 1e-6 and 1e6), else the power of two nearest that scale."""
+    v = float(zero_tol) * 1e8
+    if not np.isfinite(v) or v <= 0.0 or 1e-6 <= v <= 1e6:
+        return 1.0
+    return float(2.0 ** round(np.log2(v)))
 
 
 def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096,
