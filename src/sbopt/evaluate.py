@@ -45,7 +45,7 @@ log = logging.getLogger("sbopt")
 #: Farkas certificates of unrealizable slip-sign faces the evaluator keeps and tries on the next faces
 #: before it solves their statics LP (most recently useful first). Neighbouring faces differ in a few
 #: friction directions, and one obstruction often rules out many of them: measured on an 8x8 / 6 mirror
-#: pair's 1649 unrealizable faces, 4 certificates decided 1139 without an LP. 0 solves every LP.
+#: pair's 1649 unrealizable faces, 4 certificates decided 1187 without an LP. 0 solves every LP.
 CERTIFICATES = 4
 
 

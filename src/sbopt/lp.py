@@ -104,9 +104,9 @@ class LPResult:
 
 
 #: A certificate proves an LP infeasible only when it keeps every point within this of feasibility
-#: (rows and bounds, in the LP's units) out too (:func:`proves_infeasible`): as loose as HiGHS's own
-#: feasibility tolerance, so a certified LP is one HiGHS would not call feasible either.
-CERTIFICATE_GAP = 1e-7
+#: (rows and bounds, in the LP's units) out too (:func:`proves_infeasible`;
+#: :attr:`sbopt.tolerances.Tolerances.certificate_gap`).
+CERTIFICATE_GAP = TOLERANCES.certificate_gap
 
 
 def _ranges(coef: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -130,7 +130,7 @@ def first_proof(lp: LP, certificates, gap: float = CERTIFICATE_GAP) -> int | Non
     A = np.asarray(lp.A, float).reshape(m, n)
     R = Y @ A
     y1 = np.abs(Y).sum(axis=1)
-    R = np.where(np.abs(R) <= 1e-12 * y1[:, None] * max(1.0, float(np.abs(A).max(initial=0.0))), 0.0, R)
+    R = np.where(np.abs(R) <= TOLERANCES.roundoff * y1[:, None] * max(1.0, float(np.abs(A).max(initial=0.0))), 0.0, R)
     col_lo, col_hi = _ranges(R, np.asarray(lp.col_lower, float), np.asarray(lp.col_upper, float))
     row_lo, row_hi = _ranges(Y, np.asarray(lp.row_lower, float), np.asarray(lp.row_upper, float))
     with np.errstate(invalid="ignore"):  # inf - inf (both ranges unbounded) is NaN: not apart
@@ -148,7 +148,7 @@ def proves_infeasible(lp: LP, y, gap: float = CERTIFICATE_GAP) -> bool:
     ``row_lower <= z <= row_upper``. When the two ranges are apart, no ``x`` does both. A point that
     misses the rows and bounds by at most ``gap`` moves each range by at most ``gap`` times ``|y|_1`` and
     ``|r|_1``, so the ranges must be apart by more than ``gap (|y|_1 + |r|_1)``: then such points are
-    ruled out too. An ``|r_j|`` below ``1e-12 |y|_1 max|A|`` counts as zero: the round-off of a column
+    ruled out too. An ``|r_j|`` below ``roundoff |y|_1 max|A|`` (1e-12) counts as zero: the round-off of a column
     the certificate cancels, which would otherwise meet an infinite bound.
 
     Examples

@@ -292,11 +292,15 @@ def faces(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096, tolerances: To
                  tuple(tuple(p) for p, _ in leaves), tuple(r for _, r in leaves), float(scale), float(bound), unit)
 
 
+#: Velocity scales within this factor of 1 (either way) are enumerated as they are (:func:`_unit_of`).
+ORDINARY_SCALE = 1e6
+
+
 def _unit_of(zero_tol: float) -> float:
-    """1 for the velocity scales of ordinary boxes (the zero slip ``zero_tol`` is 1e-8 of that scale:
-    between 1e-6 and 1e6), else the power of two nearest that scale."""
-    v = float(zero_tol) * 1e8
-    if not np.isfinite(v) or v <= 0.0 or 1e-6 <= v <= 1e6:
+    """1 for the velocity scales of ordinary boxes, within :data:`ORDINARY_SCALE` of 1 either way (the
+    zero slip ``zero_tol`` is ``slip_sign`` times that scale), else the power of two nearest that scale."""
+    v = float(zero_tol) / DEFAULT.slip_sign
+    if not np.isfinite(v) or v <= 0.0 or 1.0 / ORDINARY_SCALE <= v <= ORDINARY_SCALE:
         return 1.0
     return float(2.0 ** round(np.log2(v)))
 

@@ -103,6 +103,9 @@ class Tolerances:
         has room inside it (:func:`sbopt.lp.least_norm`).
     lp_active : an inequality is active at an interior-point answer when its slack is at most this times
         ``max(1, |bounds|)``; the active set fixes the polished least-norm point (:func:`sbopt.lp.least_norm`).
+    certificate_gap : a Farkas certificate proves an LP infeasible when it rules out every point that
+        misses the rows and bounds by at most this (in the LP's units): as loose as HiGHS's default
+        feasibility, so a certified LP is one HiGHS would not call feasible (:func:`sbopt.lp.proves_infeasible`).
     pricing : the layout LP's member adding: a candidate is violated when its dual constraint
         ``|dy . t|`` exceeds its capacity ``a + lambda c`` by more than this, relative
         (:func:`sbopt.layout.search.layout_search`).
@@ -149,6 +152,7 @@ class Tolerances:
     lp_feasibility: float = 1e-9
     lp_cost_slack: float = 1e-11
     lp_active: float = 1e-7
+    certificate_gap: float = 1e-7
     pricing: float = 1e-6
     fit_rank: float = 1e-10
     angle_edge: float = 1e-6
