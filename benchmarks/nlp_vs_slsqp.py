@@ -119,7 +119,7 @@ PARTS = [
     ("IPOPT (CompiledSolvers.solve)", "sbopt/nlp/solver.py", "solve"),
     ("projection NLP", "sbopt/nlp/projection.py", "__call__"),
     ("evaluator (all calls)", "sbopt/evaluate.py", "evaluate"),
-    ("  of which slip-sign LPs", "sbopt/mechanisms.py", "sign_patterns"),
+    ("  of which slip-sign LPs", "sbopt/mechanisms.py", "faces"),
     ("rebuilding configurations (Family.configuration)", "sbopt/families/base.py", "configuration"),
     ("topology check (is_isomorphic)", "sbopt/configuration.py", "is_isomorphic"),
     ("symmetry-breaking check (all of it)", "sbopt/nlp/method.py", "_breaking_check"),

@@ -298,7 +298,7 @@ def breakdown(st: pstats.Stats) -> dict:
         "evaluator (all calls)": ("sbopt/evaluate.py", "evaluate"),
         "  of which statics LPs (HiGHS)": ("sbopt/statics.py", "realize"),
         "  of which least-norm forces (Clarabel QP)": ("sbopt/statics.py", "least_norm_forces"),
-        "  of which slip-sign patterns (margin LPs, HiGHS)": ("sbopt/mechanisms.py", "sign_patterns"),
+        "  of which slip-sign faces (margin LPs, HiGHS)": ("sbopt/mechanisms.py", "faces"),
         "NLP build + compile (FamilyNLP.__init__)": ("sbopt/nlp/problem.py", "__init__"),
         "flat-parameter checks": ("sbopt/ranking.py", "flat_parameters"),
     }
