@@ -170,3 +170,16 @@ def test_a_certificate_proves_a_hand_derived_infeasible_lp_and_not_a_loosened_on
     # a row only 1e-9 out of reach is within the certificate gap: not proved (HiGHS's 1e-7 would accept it)
     near = lpmod.LP(np.zeros(2), A, np.array([-np.inf]), np.array([-1e-9]), np.zeros(2), np.full(2, np.inf))
     assert not lpmod.proves_infeasible(near, np.array([-1.0]))
+
+
+def test_a_small_real_coefficient_on_an_unbounded_column_is_not_cancelled():
+    """``1e5 x1 = 1e5``, ``1e5 x1 - 1e-8 x2 = 0``, ``x2 >= 0``: feasible at ``x = (1, 1e13)`` (a derivation;
+    HiGHS agrees). ``y = (1, -1)`` cancels ``x1`` exactly and leaves ``r2 = 1e-8`` on a column without an
+    upper bound: a multiplier of a real coefficient, not round-off, so it proves nothing (a threshold
+    scaled by the largest entry of the matrix, 1e5, once dropped it and called this LP infeasible)."""
+    A = np.array([[1e5, 0.0], [1e5, -1e-8]])
+    lp = lpmod.LP(np.zeros(2), A, np.array([1e5, 0.0]), np.array([1e5, 0.0]), np.array([-np.inf, 0.0]),
+                  np.full(2, np.inf))
+    assert not lpmod.proves_infeasible(lp, np.array([1.0, -1.0]))
+    res = lpmod.solve(lp, backends=("highs",))
+    assert res.status == "optimal" and res.x[1] == pytest.approx(1e13, rel=1e-6)

@@ -161,3 +161,21 @@ def test_the_faces_do_not_depend_on_the_velocity_scale(k):
     for i in range(len(one)):
         assert np.allclose(big.central(i), k * one.central(i), rtol=1e-9, atol=1e-12 * k)
         assert np.allclose(big.points[i], k * one.points[i], rtol=1e-9, atol=1e-12 * k)
+
+
+def test_the_reported_point_of_a_thin_face_keeps_the_face_s_signs():
+    """One free mode ``t``, slips ``t`` and ``t - 3e-3``, zero slip 1e-3 (a derivation): the face
+    ``0 < t < 3e-3`` has the largest margin 1.5e-3, so the point that keeps half of it has slips of
+    0.75e-3, below the zero slip, and would read as a band that does not slip. The point reported must
+    have the face's signs: the margin LP's point then stands in for it."""
+    v0, Z = np.array([0.0, 1.0]), np.array([[1.0], [0.0]])
+    D = np.array([[1.0, 0.0], [1.0, -3e-3]])
+    zero = 1e-3
+    fs = faces(v0, Z, D, np.zeros((0, 2)), zero)
+    signs = []
+    for i in range(len(fs)):
+        face = tuple(int(x) for x in np.where(np.abs(fs.slips(i)[0]) <= zero, 0, np.sign(fs.slips(i)[0])))
+        at = D @ fs.central(i)
+        assert tuple(int(x) for x in np.where(np.abs(at) <= zero, 0, np.sign(at))) == face
+        signs.append(face)
+    assert sorted(signs) == [(-1, -1), (1, -1), (1, 1)]

@@ -34,11 +34,14 @@ def is_symbolic(x: Any) -> bool:
 def stack(values: Sequence[Any]):
     """A column of values: a float array if all are numeric, else a CasADi column."""
     values = list(values)
-    if any(type(v).__module__.startswith("casadi") for v in {type(v): v for v in values}.values()):
+    if any(t.__module__.startswith("casadi") for t in {type(v) for v in values}):
         import casadi as ca
 
         return ca.vertcat(*values) if len(values) else ca.DM.zeros(0, 1)
-    return np.array(values, dtype=float).reshape(len(values))
+    out = np.array(values, dtype=float)
+    if out.size != len(values):
+        raise TypeError("stack: every value must be one number")
+    return out.reshape(len(values))
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: equality is identity, hash works
@@ -53,6 +56,7 @@ class LinearSystem:
 
     @classmethod
     def from_entries(cls, entries, rhs, shape) -> "LinearSystem":
+        entries = list(entries)
         rows, cols, vals = (list(c) for c in zip(*entries)) if entries else ([], [], [])
         return cls(np.array(rows, dtype=int), np.array(cols, dtype=int), stack(vals), stack(list(rhs)), tuple(shape))
 

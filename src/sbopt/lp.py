@@ -130,10 +130,10 @@ def first_proof(lp: LP, certificates, gap: float = CERTIFICATE_GAP) -> int | Non
     A = np.asarray(lp.A, float).reshape(m, n)
     R = Y @ A
     y1 = np.abs(Y).sum(axis=1)
-    R = np.where(np.abs(R) <= TOLERANCES.roundoff * y1[:, None] * max(1.0, float(np.abs(A).max(initial=0.0))), 0.0, R)
+    R = np.where(np.abs(R) <= TOLERANCES.roundoff * (np.abs(Y) @ np.abs(A)), 0.0, R)  # per column: y . A_j's round-off
     col_lo, col_hi = _ranges(R, np.asarray(lp.col_lower, float), np.asarray(lp.col_upper, float))
     row_lo, row_hi = _ranges(Y, np.asarray(lp.row_lower, float), np.asarray(lp.row_upper, float))
-    with np.errstate(invalid="ignore"):  # inf - inf (both ranges unbounded) is NaN: not apart
+    with np.errstate(invalid="ignore"):  # inf - inf (e.g. a bound -inf above) is NaN: not apart
         apart = np.fmax(row_lo - col_hi, col_lo - row_hi)
         ok = np.isfinite(y1) & (y1 > 0) & (apart > gap * (y1 + np.abs(R).sum(axis=1)))
     hit = np.flatnonzero(ok)
@@ -148,8 +148,10 @@ def proves_infeasible(lp: LP, y, gap: float = CERTIFICATE_GAP) -> bool:
     ``row_lower <= z <= row_upper``. When the two ranges are apart, no ``x`` does both. A point that
     misses the rows and bounds by at most ``gap`` moves each range by at most ``gap`` times ``|y|_1`` and
     ``|r|_1``, so the ranges must be apart by more than ``gap (|y|_1 + |r|_1)``: then such points are
-    ruled out too. An ``|r_j|`` below ``roundoff |y|_1 max|A|`` (1e-12) counts as zero: the round-off of a column
-    the certificate cancels, which would otherwise meet an infinite bound.
+    ruled out too. An ``|r_j|`` below ``roundoff |y| . |A_j|`` (1e-12; the round-off of ``y . A_j``) counts
+    as zero: a column the certificate cancels, which would otherwise meet an infinite bound. That is the
+    one approximation: the proof then holds for ``|x_j|`` up to the ranges' distance over that
+    round-off, far beyond any force of the statics (in units of ``sigma_xx`` times the diagonal).
 
     Examples
     --------

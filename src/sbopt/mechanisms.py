@@ -26,6 +26,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 
 from sbopt.lp import LP
@@ -181,8 +183,9 @@ class Faces:
     depth-first enumeration.
 
     ``points[i]`` is a velocity field inside face ``i`` whose slips keep the face's largest margin (the
-    margin LP's optimum): its slip signs are the face's. :meth:`central` gives the face's reported
-    velocity field, the one nearest ``v0``.
+    margin LP's optimum); :meth:`slips` gives the slips whose signs are the face's (the rows the free
+    modes do not change read at ``v0``). :meth:`central` gives the face's reported velocity field, the
+    one nearest ``v0``, whose signs are checked to be the same.
     """
 
     v0: np.ndarray
@@ -190,23 +193,20 @@ class Faces:
     points: tuple  # one velocity vector per face
     D: np.ndarray | None = None
     W: np.ndarray | None = None
+    zero_tol: float = 0.0
     _free: tuple = (None, None)  # the rows of D and of W that the free modes change
-    _G: np.ndarray | None = None
+    _G: np.ndarray | None = None  # the distinct hyperplanes, in the enumeration's unit
     _c: np.ndarray | None = None
-    _prefixes: tuple = ()
-    _margins: tuple = ()
+    _prefixes: tuple = ()  # each face's signs on the distinct hyperplanes
+    _optima: tuple = ()  # each face's margin LP optimum (t, margin), in the enumeration's unit
     _scale: float = 1.0
     _bound: float = 1.0
-    _unit: float = 1.0  # the margin LPs' velocity unit (t = _unit * t')
+    _unit: float = 1.0  # the enumeration's velocity unit (t = _unit * t')
 
     def __len__(self) -> int:
         return len(self.points)
 
-    def slips(self, i: int) -> tuple[np.ndarray, np.ndarray]:
-        """The band slips and wall slips that give face ``i`` its signs: at ``points[i]`` for the rows
-        the free modes change, at ``v0`` for the others (which the free modes change by round-off only,
-        and a margin point far from ``v0`` could push past the zero tolerance)."""
-        v = self.points[i]
+    def _slips_at(self, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         out = []
         for M, free in zip((self.D, self.W), self._free):
             if M is None:
@@ -218,14 +218,32 @@ class Faces:
             out.append(x)
         return out[0], out[1]
 
+    def slips(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """The band slips and wall slips that give face ``i`` its signs: at ``points[i]`` for the rows
+        the free modes change, at ``v0`` for the others (which the free modes change by round-off only,
+        and a margin point far from ``v0`` could push past the zero tolerance)."""
+        return self._slips_at(self.points[i])
+
     def central(self, i: int) -> np.ndarray:
         """Face ``i``'s point nearest ``v0`` (least ``|t|_1``) whose slips keep half the face's largest
-        margin, so velocities stay of the order of the wall velocities (one LP; the margin LP's point
-        where that LP gives no answer, and ``v0`` itself without free modes)."""
+        margin, so velocities stay of the order of the wall velocities (one LP). Where that LP gives no
+        answer, or its point's slip signs are not the face's (a face whose largest margin is within
+        twice the zero slip), the margin LP's point ``points[i]``; ``v0`` itself without free modes."""
         if self._G is None:
             return self.points[i]
-        t = _central(self._G, self._c, list(self._prefixes[i]), min(self._margins[i][1], self._scale) / 2, self._bound)
-        return self._unit * (self.v0 / self._unit + self.Z @ (self._margins[i][0] if t is None else t))
+        t_best, margin = self._optima[i]
+        t = _central(self._G, self._c, list(self._prefixes[i]), min(margin, self._scale) / 2, self._bound)
+        if t is None:
+            return self.points[i]
+        v = self._unit * (self.v0 / self._unit + self.Z @ t)
+        if any(not np.array_equal(_signs(a, self.zero_tol), _signs(b, self.zero_tol))
+               for a, b in zip(self._slips_at(v), self.slips(i))):
+            return self.points[i]
+        return v
+
+
+def _signs(x: np.ndarray, zero_tol: float) -> np.ndarray:
+    return np.where(np.abs(x) <= zero_tol, 0, np.sign(x)).astype(int)
 
 
 def faces(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096, tolerances: Tolerances = DEFAULT) -> Faces:
@@ -234,11 +252,11 @@ def faces(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096, tolerances: To
     v0 = np.asarray(v0, float)
     D, W = np.asarray(D, float), np.asarray(W, float)
     if Z.shape[1] == 0:
-        return Faces(v0, Z, (v0,), D, W)
+        return Faces(v0, Z, (v0,), D, W, zero_tol)
     # velocities far from 1 (a box 1e-150 wide) are enumerated in a unit of their own, a power of two
     # (exact): the hyperplanes' offsets are compared, and HiGHS works, with absolute tolerances
-    unit = _unit_of(zero_tol)
-    v0_user, v0, zero_tol = v0, v0 / unit, zero_tol / unit
+    unit = _unit_of(zero_tol, tolerances.slip_sign)
+    v0_user, zero_user, v0, zero_tol = v0, zero_tol, v0 / unit, zero_tol / unit
     rows, allowed, free = [], [], []
     for M, options in ((D, (1, -1)), (W, (1, 0, -1))):
         G = M @ Z
@@ -251,7 +269,7 @@ def faces(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096, tolerances: To
                 mask[i] = True
         free.append(mask)
     if not rows:
-        return Faces(v0_user, Z, (v0_user,), D, W)
+        return Faces(v0_user, Z, (v0_user,), D, W, zero_user)
     # identical hyperplanes (the segments of one straight band often share their slip) are one
     # hyperplane; proportional ones with the opposite orientation too
     G, c, allowed = _distinct_hyperplanes(rows, allowed, tolerances.hyperplane)
@@ -287,22 +305,23 @@ def faces(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096, tolerances: To
             f"more than {max_patterns} slip-sign patterns: the layout has too many free velocity modes"
         )
     if not leaves:
-        return Faces(v0_user, Z, (v0_user,), D, W)
-    return Faces(v0_user, Z, tuple(unit * (v0 + Z @ r[0]) for _, r in leaves), D, W, tuple(free), G, c,
-                 tuple(tuple(p) for p, _ in leaves), tuple(r for _, r in leaves), float(scale), float(bound), unit)
+        return Faces(v0_user, Z, (v0_user,), D, W, zero_user)
+    return Faces(v0_user, Z, tuple(unit * (v0 + Z @ r[0]) for _, r in leaves), D=D, W=W, zero_tol=zero_user,
+                 _free=tuple(free), _G=G, _c=c, _prefixes=tuple(tuple(p) for p, _ in leaves),
+                 _optima=tuple(r for _, r in leaves), _scale=float(scale), _bound=float(bound), _unit=unit)
 
 
 #: Velocity scales within this factor of 1 (either way) are enumerated as they are (:func:`_unit_of`).
 ORDINARY_SCALE = 1e6
 
 
-def _unit_of(zero_tol: float) -> float:
+def _unit_of(zero_tol: float, slip_sign: float = DEFAULT.slip_sign) -> float:
     """1 for the velocity scales of ordinary boxes, within :data:`ORDINARY_SCALE` of 1 either way (the
     zero slip ``zero_tol`` is ``slip_sign`` times that scale), else the power of two nearest that scale."""
-    v = float(zero_tol) / DEFAULT.slip_sign
+    v = float(zero_tol) / float(slip_sign)
     if not np.isfinite(v) or v <= 0.0 or 1.0 / ORDINARY_SCALE <= v <= ORDINARY_SCALE:
         return 1.0
-    return float(2.0 ** round(np.log2(v)))
+    return math.ldexp(1.0, int(np.clip(round(math.log2(v)), -1000, 1000)))
 
 
 def sign_patterns(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096,

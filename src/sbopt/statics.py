@@ -198,9 +198,9 @@ def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: 
 
     ``certificates``: Farkas certificates of earlier LPs of the same shape (another slip-sign face of
     the layout: a few columns differ). One that proves this LP infeasible
-    (:func:`sbopt.lp.proves_infeasible`, which keeps every point within its gap of feasibility out, so
-    no point this function would accept either) decides without solving; it comes back as
-    ``certificate``, and so does HiGHS's when the LP is solved and infeasible.
+    (:func:`sbopt.lp.proves_infeasible`: no point within ``certificate_gap`` of every row and bound,
+    in the LP's units) decides without solving; it comes back as ``certificate``, and so does HiGHS's
+    when the LP is solved and infeasible.
     """
     A = system.matrix()  # dimensionless coefficients; the unknowns are scaled: f = force_scale * x
     b = np.asarray(system.rhs, float) / force_scale

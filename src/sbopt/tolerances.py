@@ -104,8 +104,8 @@ class Tolerances:
     lp_active : an inequality is active at an interior-point answer when its slack is at most this times
         ``max(1, |bounds|)``; the active set fixes the polished least-norm point (:func:`sbopt.lp.least_norm`).
     certificate_gap : a Farkas certificate proves an LP infeasible when it rules out every point that
-        misses the rows and bounds by at most this (in the LP's units): as loose as HiGHS's default
-        feasibility, so a certified LP is one HiGHS would not call feasible (:func:`sbopt.lp.proves_infeasible`).
+        misses the rows and bounds by at most this (in the LP's units; HiGHS's default feasibility
+        tolerance is the same number, on its internally scaled model) (:func:`sbopt.lp.proves_infeasible`).
     pricing : the layout LP's member adding: a candidate is violated when its dual constraint
         ``|dy . t|`` exceeds its capacity ``a + lambda c`` by more than this, relative
         (:func:`sbopt.layout.search.layout_search`).
