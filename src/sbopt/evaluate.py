@@ -32,7 +32,7 @@ import numpy as np
 
 from sbopt.configuration import Configuration, centroid
 from sbopt.kinematics import kinematic_system, slip_system, solve_kinematics, wall_slip_system
-from sbopt.mechanisms import faces
+from sbopt.mechanisms import faces, slip_signs
 from sbopt.scene import COMPRESSING_WALLS, Scene
 from sbopt.statics import is_determinate, least_norm_forces, realize, statics_system
 from sbopt.statics import least_violation as least_violation_lp
@@ -146,11 +146,6 @@ class Evaluation:
         return out
 
 
-def slip_signs(x: np.ndarray, tol: float) -> np.ndarray:
-    """Sign of each slip (-1, 0, +1); a slip of magnitude <= ``tol`` counts as zero."""
-    return np.where(np.abs(x) <= tol, 0, np.sign(x)).astype(int)
-
-
 def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAULT,
              max_mechanisms: int = 4096, least_violation: bool = True) -> Evaluation:
     """Evaluate ``config`` in ``scene`` (see the module docstring).
@@ -190,7 +185,7 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
                tolerances=tol)
     best: tuple | None = None
     unrealized = []
-    certs: deque = deque(maxlen=max(CERTIFICATES, 1))
+    certs: deque = deque(maxlen=CERTIFICATES)  # maxlen 0 keeps none
     for i in range(len(fs)):
         # a face's signs are those of its margin point; the velocities reported are its central point,
         # computed below for the one face reported
@@ -201,7 +196,7 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
                                         seg_s, con_s, scene.mu, scene.wall_friction, scene.sigma_xx, frictional)
         # the rank of the balance and the least violation matter only for the mechanism reported
         sol = realize(system, layout, fscale, tol.balance, determinacy=False, violation=False, certificates=certs)
-        if sol.certificate is not None and CERTIFICATES:
+        if sol.certificate is not None:
             for k, old in enumerate(certs):  # most recently useful first
                 if old is sol.certificate:
                     del certs[k]

@@ -27,14 +27,17 @@ __all__ = ["LinearSystem", "is_symbolic", "stack"]
 
 def is_symbolic(x: Any) -> bool:
     """True for CasADi SX/MX expressions (numbers and numpy arrays are numeric)."""
-    mod = type(x).__module__
-    return mod.startswith("casadi")
+    return _casadi_type(type(x))
+
+
+def _casadi_type(t: type) -> bool:
+    return t.__module__.startswith("casadi")
 
 
 def stack(values: Sequence[Any]):
     """A column of values: a float array if all are numeric, else a CasADi column."""
     values = list(values)
-    if any(t.__module__.startswith("casadi") for t in {type(v) for v in values}):
+    if any(_casadi_type(t) for t in {type(v) for v in values}):  # one test per type, not per value
         import casadi as ca
 
         return ca.vertcat(*values) if len(values) else ca.DM.zeros(0, 1)

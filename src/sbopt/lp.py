@@ -164,8 +164,7 @@ def proves_infeasible(lp: LP, y, gap: float = CERTIFICATE_GAP) -> bool:
     >>> proves_infeasible(lp, np.array([-1.0, 0.0])), proves_infeasible(lp, np.array([0.0, 1.0]))
     (True, False)
     """
-    y = np.asarray(y, float)
-    return bool(np.all(np.isfinite(y))) and first_proof(lp, [y], gap) is not None
+    return first_proof(lp, [y], gap) is not None  # a non-finite y has a non-finite |y|_1: no proof
 
 
 def _dual_ray(h, lp: LP) -> np.ndarray | None:

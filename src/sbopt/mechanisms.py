@@ -34,7 +34,7 @@ from sbopt.lp import LP
 from sbopt.lp import solve as solve_lp
 from sbopt.tolerances import DEFAULT, TINY, Tolerances
 
-__all__ = ["sign_patterns", "faces", "Faces"]
+__all__ = ["sign_patterns", "faces", "Faces", "slip_signs"]
 
 
 def _linprog(c, A_ub, b_ub, A_eq, b_eq, bounds):
@@ -236,14 +236,15 @@ class Faces:
         if t is None:
             return self.points[i]
         v = self._unit * (self.v0 / self._unit + self.Z @ t)
-        if any(not np.array_equal(_signs(a, self.zero_tol), _signs(b, self.zero_tol))
+        if any(not np.array_equal(slip_signs(a, self.zero_tol), slip_signs(b, self.zero_tol))
                for a, b in zip(self._slips_at(v), self.slips(i))):
             return self.points[i]
         return v
 
 
-def _signs(x: np.ndarray, zero_tol: float) -> np.ndarray:
-    return np.where(np.abs(x) <= zero_tol, 0, np.sign(x)).astype(int)
+def slip_signs(x: np.ndarray, tol: float) -> np.ndarray:
+    """Sign of each slip (-1, 0, +1); a slip of magnitude <= ``tol`` counts as zero."""
+    return np.where(np.abs(x) <= tol, 0, np.sign(x)).astype(int)
 
 
 def faces(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096, tolerances: Tolerances = DEFAULT) -> Faces:
