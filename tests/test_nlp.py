@@ -241,3 +241,38 @@ def test_an_unmoved_start_that_is_not_realizable_keeps_its_least_violation():
     full = evaluate(sc, fam.configuration(fam.theta0, sc.box))
     assert not res.check.realizable and res.check.violation == pytest.approx(full.violation, rel=1e-12)
     assert full.violation > 0
+
+
+def test_a_restoration_cap_reaches_ipopt():
+    """``max_resto_iter`` is IPOPT's cap on successive restoration-phase iterations. Independent source:
+    ``x1^2 + x2^2 + 1 = 0`` has no real solution (derivation: the left side is at least 1), so IPOPT
+    must restore feasibility; without the cap it ends by detecting local infeasibility, and with a cap
+    of 0 the first restoration iteration ends the pass (IPOPT maps that to Maximum_Iterations_Exceeded),
+    long before the iteration cap."""
+    import casadi as ca
+
+    from sbopt.nlp.solver import CompiledSolvers
+
+    x = ca.SX.sym("x", 2)
+    prob = {"x": x, "p": ca.SX.sym("p", 0), "f": ca.sumsqr(x), "g": ca.vertcat(ca.sumsqr(x) + 1, x[0] - x[1])}
+    cs = CompiledSolvers(prob, "infeasible_toy")
+    args = (np.array([1.0, 2.0]), [], np.full(2, -np.inf), np.full(2, np.inf), np.zeros(2), np.zeros(2))
+    _, free = cs.solve(*args, rounds=1, max_iter=200)
+    _, capped = cs.solve(*args, rounds=1, max_iter=200, max_resto_iter=0)
+    assert free["return_status"] == "Infeasible_Problem_Detected"
+    assert capped["return_status"] == "Maximum_Iterations_Exceeded" and capped["iter_count"] < 200
+
+
+def test_a_start_that_is_not_realizable_gets_one_capped_pass():
+    """A start whose mechanism no force layout realizes gets one IPOPT pass within both caps (the
+    iteration cap and the restoration cap), and the result says which caps applied when it fails."""
+    from sbopt.nlp import method
+
+    sc = Scene.from_aspect(0.6, mu=0.2176)
+    fam = mirrored(path_family(("right", "left", "top"), "BL", "BR"))
+    start = evaluate(sc, fam.configuration(fam.theta0, sc.box))
+    assert not start.realizable  # the premise: the default start is not realizable
+    res = FamilySolver(fam, check_failed=False).solve(sc)
+    assert res.iterations <= method.UNREALIZABLE_START_ITER
+    if not res.success:
+        assert any("restoration iterations" in n for n in res.notes)

@@ -45,12 +45,17 @@ from sbopt.nlp.result import OptimizationResult
 from sbopt.scene import Scene
 from sbopt.tolerances import DEFAULT, TINY, Tolerances
 
-__all__ = ["FamilySolver", "optimize", "SYMMETRY_MODES", "UNREALIZABLE_START_ITER"]
+__all__ = ["FamilySolver", "optimize", "SYMMETRY_MODES", "UNREALIZABLE_START_ITER", "UNREALIZABLE_START_RESTO"]
 
 SYMMETRY_MODES = ("auto", "require", "off")
 
 #: IPOPT iterations (one pass) for a start whose mechanism is not realizable (see ``_solve_from``).
 UNREALIZABLE_START_ITER = 200
+
+#: Successive iterations of IPOPT's restoration phase (``max_resto_iter``) allowed in that pass: a
+#: start that is not realizable is where IPOPT restores feasibility for long stretches, at several times
+#: the cost of an ordinary iteration (``docs/nlp.md``, "Effort caps").
+UNREALIZABLE_START_RESTO = 60
 
 
 def _merge_segments(bands, tol):
@@ -275,12 +280,14 @@ class FamilySolver:
             x0 = warm.x
         # a start that is not realizable (zero forces) rarely converges: measured at 4x4 lattices / 3
         # reflections, 42 of the 62 failures (most at 3 x 1000 iterations) and 4 of the 27 successes
-        # (all within 68 iterations). Such a start gets one pass of at most UNREALIZABLE_START_ITER.
+        # (all within 68 iterations). Such a start gets one pass of at most UNREALIZABLE_START_ITER,
+        # with at most UNREALIZABLE_START_RESTO successive restoration iterations.
 
         def run(nlp):
             if ev.realizable:
                 return nlp.solve(scene, x0, rounds=self.rounds)
-            return nlp.solve(scene, x0, rounds=1, max_iter=UNREALIZABLE_START_ITER)
+            return nlp.solve(scene, x0, rounds=1, max_iter=UNREALIZABLE_START_ITER,
+                             max_resto_iter=UNREALIZABLE_START_RESTO)
 
         raw = run(nlp)
         if raw["success"] and raw["violation"] > self.tol.nlp_violation and not nlp.built_at(x_start, p_ref):
@@ -290,7 +297,8 @@ class FamilySolver:
             raw = run(nlp)
         if not ev.realizable and raw["status"] == "Maximum_Iterations_Exceeded":
             notes.append(f"the start is not realizable and the NLP did not converge in "
-                         f"{UNREALIZABLE_START_ITER} iterations (the cap for such starts)")
+                         f"{UNREALIZABLE_START_ITER} iterations or {UNREALIZABLE_START_RESTO} successive "
+                         "restoration iterations (the caps for such starts)")
         return self._finish(scene, nlp, raw, reference, mech, notes, red, start=(th1, ev))
 
     def _start(self, scene: Scene, reference: Configuration, ev: Evaluation, theta: np.ndarray,

@@ -307,12 +307,13 @@ class FamilyNLP:
         return th if self.reduction is None else self.reduction.expand(th)
 
     def solve(self, scene: Scene, x0: np.ndarray, rounds: int = 3, polish: bool = True,
-              max_iter: int | None = None) -> dict:
+              max_iter: int | None = None, max_resto_iter: int | None = None) -> dict:
         """Solve from ``x0`` with the compiled solvers (:meth:`CompiledSolvers.solve`) and report the
         point, ``e``, ``sigma_yy``, slips, angles, IPOPT's status and the largest violation of any
         constraint, the dropped dependent equalities included."""
         p = scene_parameters(scene)
-        x, stats = self.solvers.solve(x0, p, self.lbx, self.ubx, self.lbg, self.ubg, rounds, polish, max_iter)
+        x, stats = self.solvers.solve(x0, p, self.lbx, self.ubx, self.lbg, self.ubg, rounds, polish, max_iter,
+                                      max_resto_iter)
         e, syy, dv, w, ang = (np.asarray(a).ravel() for a in self._aux(x, p))
         gval = np.asarray(self._g_all(x, p)).ravel()
         viol = float(np.max(np.concatenate([[0.0], self._lbg_all - gval, gval - self._ubg_all])))

@@ -51,9 +51,12 @@ class CompiledSolvers:
         self.options = {**IPOPT_OPTIONS, **(options or {})}
         self._solvers: dict = {}
 
-    def get(self, exact: bool = False, warm: bool = False, max_iter: int | None = None):
-        """The solver with the exact Hessian or L-BFGS, warm-started or not, with an iteration cap."""
-        key = (exact, warm, max_iter)
+    def get(self, exact: bool = False, warm: bool = False, max_iter: int | None = None,
+            max_resto_iter: int | None = None):
+        """The solver with the exact Hessian or L-BFGS, warm-started or not, with an iteration cap and
+        a cap on successive restoration-phase iterations (IPOPT's ``max_resto_iter``; exceeding it ends
+        the pass as ``Maximum_Iterations_Exceeded``)."""
+        key = (exact, warm, max_iter, max_resto_iter)
         if key not in self._solvers:
             opts = dict(self.options)
             if not exact:
@@ -62,23 +65,27 @@ class CompiledSolvers:
                 opts.update(_WARM)
             if max_iter is not None:
                 opts["ipopt.max_iter"] = int(max_iter)
-            tag = f"{'exact' if exact else 'lbfgs'}{'_warm' if warm else ''}{'' if max_iter is None else max_iter}"
+            if max_resto_iter is not None:
+                opts["ipopt.max_resto_iter"] = int(max_resto_iter)
+            tag = (f"{'exact' if exact else 'lbfgs'}{'_warm' if warm else ''}{'' if max_iter is None else max_iter}"
+                   f"{'' if max_resto_iter is None else f'_resto{max_resto_iter}'}")
             self._solvers[key] = ca.nlpsol("sbopt_" + re.sub(r"[^A-Za-z0-9]+", "_", f"{self.name}_{tag}"), "ipopt", self.problem, opts)
         return self._solvers[key]
 
     def solve(self, x0, p, lbx, ubx, lbg, ubg, rounds: int = 3, polish: bool = True,
-              max_iter: int | None = None) -> tuple[np.ndarray, dict]:
+              max_iter: int | None = None, max_resto_iter: int | None = None) -> tuple[np.ndarray, dict]:
         """Up to ``rounds`` passes (quasi-Newton, exact Hessian, ...) until IPOPT reports full
         convergence, then (``polish``) a warm exact-Hessian Newton polish from the converged point
         (flat minima such as a lattice's cell heights are resolved to the angle accuracy the tests ask
-        for). ``max_iter`` caps each pass (not the polish). Returns the point and IPOPT's statistics."""
+        for). ``max_iter`` and ``max_resto_iter`` cap each pass (not the polish). Returns the point and
+        IPOPT's statistics."""
         x = np.clip(np.asarray(x0, float), lbx, ubx)
         iters, t0 = 0, time.perf_counter()
         lam: dict = {}
         stats: dict = {}
         k = 0
         for k in range(rounds):
-            solver = self.get(exact=k % 2 == 1, max_iter=max_iter)
+            solver = self.get(exact=k % 2 == 1, max_iter=max_iter, max_resto_iter=max_resto_iter)
             sol = solver(x0=x, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **lam)
             stats = solver.stats()
             iters += int(stats.get("iter_count", 0))
