@@ -86,6 +86,10 @@ def test_outcomes_account_for_every_family_and_workers_do_not_change_the_answer(
     for f in d["failures"] + d["screened"]:
         assert f["reason"]
     assert counts["optimal"] == len(r1.configurations)
+    # what "unique" rests on: the undecided families are counted in the optimum and, when there are
+    # any, its note says that "unique" and "margin" compare the decided families only
+    assert d["optimum"]["undecided"] == counts["solver_failed"]
+    assert ("compare the decided families only" in d["optimum"].get("note", "")) == (counts["solver_failed"] > 0)
 
 
 REFERENCE = [

@@ -423,10 +423,10 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
         check = global_check(grid_oc, best_family, rtol, atol)
         optimum["global_check"] = check
         if check["below_best"] is None:
-            optimum["note"] = ((optimum.get("note", "") + " ") if optimum.get("note") else "") + (
+            optimum["note"] = ((optimum.get("note", "") + "; ") if optimum.get("note") else "") + (
                 f"the global check on the {check['grid']} grid is undecided: {check.get('reason', '')}")
         if check["below_best"]:
-            optimum["note"] = ((optimum.get("note", "") + " ") if optimum.get("note") else "") + (
+            optimum["note"] = ((optimum.get("note", "") + "; ") if optimum.get("note") else "") + (
                 f"the {check['grid']} grid layout is below the best family: "
                 + ("it is the optimum of this space" if space == "branched" else
                    "the paper-class optimum is not the global one (rank in the branched space: "
@@ -438,16 +438,23 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
 
 def _optimum(confs, classes, outcomes, fams, space: str, text: str) -> dict:
     """The optimum: its class, whether it is unique in the searched space, the margin to the runner-up."""
+    counts = {v: sum(1 for o in outcomes if o["verdict"] == v) for v in VERDICTS}
     if classes:
         margin = classes[1].dissipation - classes[0].dissipation if len(classes) > 1 else None
         best = classes[0].members
-        return {"unique": len(best) == 1 and not confs[best[0]].flat_params, "margin": margin, "class": 0,
-                "labels": [confs[i].label for i in best],
-                "flat_params": {confs[i].label: list(confs[i].flat_params) for i in best if confs[i].flat_params},
-                "space": space, "space_description": text}
-    counts = {v: sum(1 for o in outcomes if o["verdict"] == v) for v in VERDICTS}
+        out = {"unique": len(best) == 1 and not confs[best[0]].flat_params, "margin": margin, "class": 0,
+               "labels": [confs[i].label for i in best],
+               "flat_params": {confs[i].label: list(confs[i].flat_params) for i in best if confs[i].flat_params},
+               "space": space, "space_description": text, "undecided": counts["solver_failed"]}
+        if counts["solver_failed"]:
+            # an undecided family is not a proof of anything (docs/ranking.md): say what "unique" rests on
+            out["note"] = (f"unique and margin compare the decided families only: {counts['solver_failed']} of the "
+                           f"{len(outcomes)} failed in the solver from every start (undecided, listed in failures), "
+                           "and one of them may reach this e or a lower one")
+        return out
     # a result, not an error: say so instead of returning an empty list silently
     return {"unique": False, "margin": None, "class": None, "labels": [], "space": space, "space_description": text,
+            "undecided": counts["solver_failed"],
             "note": f"no realizable optimum among the {len(fams)} families: {counts['not_admissible']} not "
                     f"admissible, {counts['not_realizable']} not realizable, {counts['solver_failed']} "
                     "failed in the solver (a common cause: a box too flat for bands steeper than "

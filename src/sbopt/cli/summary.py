@@ -62,7 +62,8 @@ def rank(d: dict) -> str:
     grid = ([[f"grid {g['grid']} layout s", g.get("polished_stress_ratio") or g.get("grid_stress_ratio")],
              ["grid below best family", g.get("below_best")]] if g else [])
     head = table([["outcome", d.get("outcome")], ["space searched", opt.get("space")],
-                  ["unique (in that space)", opt.get("unique")], ["margin", opt.get("margin")]] + grid
+                  ["unique (in that space)", opt.get("unique")], ["margin", opt.get("margin")],
+                  ["undecided families", opt.get("undecided")]] + grid
                  + [[f"families {k}", v] for k, v in counts.items()], ["quantity", "value"])
     note = f"\nnote: {opt['note']}" if opt.get("note") else ""
     return head + "\n" + table(rows, ["rank", "class", "e", "s", "layout"]) + note
@@ -70,8 +71,9 @@ def rank(d: dict) -> str:
 
 def catalogue(d: dict) -> str:
     rows = [[o["aspect"], o["mu"], o["wall_friction"], ", ".join(o["optimum"].get("labels", [])[:1])[:50] or "-",
-             o["optimum"].get("unique"), o["optimum"].get("margin")] for o in d.get("optima", [])]
-    return table(rows, ["aspect", "mu", "mu_w", "best layout", "unique", "margin"])
+             o["optimum"].get("unique"), o["optimum"].get("margin"), o["optimum"].get("undecided")]
+            for o in d.get("optima", [])]
+    return table(rows, ["aspect", "mu", "mu_w", "best layout", "unique", "margin", "undecided"])
 
 
 def fit(d: dict) -> str:
