@@ -234,10 +234,17 @@ class FamilySolver:
         tol = self.tol.e_atol + self.tol.e_rtol * abs(res.dissipation)
         try:
             nlp = self._nlp(reference, mech, x_ref, scene_parameters(scene), None)
-            raw = nlp.solve(scene, x0, rounds=self.rounds)
+            # the check compares e only, so its passes are not polished (the exact-Hessian polish, and
+            # compiling it, cost about a tenth of a symmetric lattice's solve); a lower e is solved again
+            # from the same start with the polish, the same passes and so the same point
+            raw = nlp.solve(scene, x0, rounds=self.rounds, polish=False)
+            lower = raw["e"] < res.dissipation - tol
+            if lower:
+                raw = nlp.solve(scene, x0, rounds=self.rounds)
             # only a lower e can replace the symmetric optimum: a candidate that is not lower keeps
             # ``res`` whatever the evaluator says of it, so it is neither rebuilt nor evaluated
-            cand = self._finish(scene, nlp, raw, reference, mech, [], None) if raw["e"] < res.dissipation - tol else None
+            lower = lower and raw["e"] < res.dissipation - tol
+            cand = self._finish(scene, nlp, raw, reference, mech, [], None) if lower else None
         except (ConfigurationError, RuntimeError) as exc:
             return replace(res, notes=res.notes + (f"symmetry-breaking check not possible ({exc})",),
                            symmetry_check="failed")
