@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from sbopt.evaluate import evaluate
-from sbopt.families import mirrored, reflecting_paths
+from sbopt.families import mirrored, reflecting_paths, x_pattern
 from sbopt.families.branched import branched_families
 from sbopt.nlp import FamilySolver, cache
 from sbopt.scene import Scene
@@ -42,6 +42,8 @@ def main() -> None:
     cache.disable()
     paths = list(reflecting_paths(3))
     paths += [mirrored(p) for p in paths if dict(p.meta).get("start") is not None and p.n_params]
+    # one untimed solve first, so that no row pays the process's imports (scipy.linalg alone is 0.6 s)
+    FamilySolver(x_pattern()).solve(Scene.from_aspect(ASPECTS[0], 0.226, wall_friction=0.12))
     rows = []
     for t in ASPECTS:
         sc = Scene.from_aspect(t, 0.226, wall_friction=0.12)
