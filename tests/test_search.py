@@ -18,7 +18,7 @@ from sbopt.arrangement import ConfigurationError
 from sbopt.cli import main
 from sbopt.evaluate import evaluate
 from sbopt.families import path_family, reflecting_paths
-from sbopt.ranking import rank
+from sbopt.ranking import Ranking, rank
 from sbopt.scene import Scene
 from sbopt.search.generate import PATH_COUNTS, generate_families
 from sbopt.search.run import VERDICTS
@@ -86,10 +86,13 @@ def test_outcomes_account_for_every_family_and_workers_do_not_change_the_answer(
     for f in d["failures"] + d["screened"]:
         assert f["reason"]
     assert counts["optimal"] == len(r1.configurations)
-    # what "unique" rests on: the undecided families are counted in the optimum and, when there are
-    # any, its note says that "unique" and "margin" compare the decided families only
-    assert d["optimum"]["undecided"] == counts["solver_failed"]
+    # what "unique" rests on (an identity of the report, no grid candidate here): the undecided families
+    # are counted in the optimum and, when there are any, its note says that "unique" and "margin"
+    # compare the decided families only; a ranking read back keeps the count
+    assert r1.classes and d["optimum"]["undecided"] == counts["solver_failed"] == len(d["failures"])
     assert ("compare the decided families only" in d["optimum"].get("note", "")) == (counts["solver_failed"] > 0)
+    old = dict(d, optimum={k: v for k, v in d["optimum"].items() if k != "undecided"})  # a file from before
+    assert Ranking.from_dict(old).optimum["undecided"] == counts["solver_failed"]
 
 
 REFERENCE = [

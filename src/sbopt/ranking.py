@@ -157,7 +157,15 @@ class Ranking:
                      for c in confs for a in c.aliases]
         return cls(Scene.from_dict(d["scene"]), confs,
                    tuple(OptimumClass(c["id"], c["dissipation"], c["stress_ratio"], tuple(c["members"]))
-                         for c in d["classes"]), dict(d["optimum"]), dict(d["limits"]), tuple(outcomes))
+                         for c in d["classes"]), _with_undecided(d), dict(d["limits"]), tuple(outcomes))
+
+
+def _with_undecided(d: dict) -> dict:
+    """The optimum of a ranking read back; files written before ``undecided`` existed get it from their
+    failures (a grid candidate's failure is not a family's)."""
+    opt = dict(d["optimum"])
+    opt.setdefault("undecided", sum(1 for f in d.get("failures", ()) if not str(f["family"]).startswith("layout-lp")))
+    return opt
 
 
 def group_classes(values: Sequence[float], rtol: float = RTOL, atol: float = ATOL) -> list[list[int]]:
@@ -358,8 +366,9 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
 
     ``space``: ``"paper"`` (the paper's class) or ``"branched"`` (also the branched templates and the
     layout LP's polished grid mechanism as a candidate, :mod:`sbopt.search.grid`);
-    ``optimum["space"]`` names it and ``optimum["unique"]`` refers to it. ``grid``: the candidate's
-    grid nodes per side (None: :data:`sbopt.search.grid.DEFAULT_GRID` in the branched space, none in
+    ``optimum["space"]`` names it and ``optimum["unique"]`` refers to it, among the families the search
+    decided (``optimum["undecided"]`` counts the others, and the note says so when there are any).
+    ``grid``: the candidate's grid nodes per side (None: :data:`sbopt.search.grid.DEFAULT_GRID` in the branched space, none in
     the paper's; 0: none). In the paper's space a grid is a check only: ``optimum["global_check"]``
     says whether the grid layout beats the best family, and the note says so when it does.
     """
@@ -437,24 +446,29 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
 
 
 def _optimum(confs, classes, outcomes, fams, space: str, text: str) -> dict:
-    """The optimum: its class, whether it is unique in the searched space, the margin to the runner-up."""
+    """The optimum: its class, whether it is unique in the searched space, the margin to the runner-up,
+    and how many families are undecided (``undecided``: solver_failed; "unique" and the margin compare
+    the others)."""
     counts = {v: sum(1 for o in outcomes if o["verdict"] == v) for v in VERDICTS}
+    # the families' undecided outcomes (a grid candidate has one attempt, and the global check reports it)
+    names = {f.name for f in fams}
+    undecided = sum(1 for o in outcomes if o["verdict"] == "solver_failed" and o["family"] in names)
     if classes:
         margin = classes[1].dissipation - classes[0].dissipation if len(classes) > 1 else None
         best = classes[0].members
         out = {"unique": len(best) == 1 and not confs[best[0]].flat_params, "margin": margin, "class": 0,
                "labels": [confs[i].label for i in best],
                "flat_params": {confs[i].label: list(confs[i].flat_params) for i in best if confs[i].flat_params},
-               "space": space, "space_description": text, "undecided": counts["solver_failed"]}
-        if counts["solver_failed"]:
+               "space": space, "space_description": text, "undecided": undecided}
+        if undecided:
             # an undecided family is not a proof of anything (docs/ranking.md): say what "unique" rests on
-            out["note"] = (f"unique and margin compare the decided families only: {counts['solver_failed']} of the "
-                           f"{len(outcomes)} failed in the solver from every start (undecided, listed in failures), "
+            out["note"] = (f"unique and margin compare the decided families only: {undecided} of the "
+                           f"{len(fams)} failed in the solver from every start (undecided, listed in failures), "
                            "and one of them may reach this e or a lower one")
         return out
     # a result, not an error: say so instead of returning an empty list silently
     return {"unique": False, "margin": None, "class": None, "labels": [], "space": space, "space_description": text,
-            "undecided": counts["solver_failed"],
+            "undecided": undecided,
             "note": f"no realizable optimum among the {len(fams)} families: {counts['not_admissible']} not "
                     f"admissible, {counts['not_realizable']} not realizable, {counts['solver_failed']} "
                     "failed in the solver (a common cause: a box too flat for bands steeper than "

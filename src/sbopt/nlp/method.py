@@ -303,9 +303,13 @@ class FamilySolver:
             nlp = self._nlp(reference, mech, x_start, p_ref, red, fresh=True)
             raw = run(nlp)
         if not ev.realizable and raw["status"] == "Maximum_Iterations_Exceeded":
-            notes.append(f"the start is not realizable and the NLP did not converge in "
-                         f"{UNREALIZABLE_START_ITER} iterations or {UNREALIZABLE_START_RESTO} successive "
-                         "restoration iterations (the caps for such starts)")
+            if raw["iterations"] >= UNREALIZABLE_START_ITER:
+                notes.append(f"the start is not realizable and the NLP did not converge in "
+                             f"{UNREALIZABLE_START_ITER} iterations (the cap for such starts)")
+            else:  # fewer iterations than the cap: the restoration phase's cap ended the pass
+                notes.append(f"the start is not realizable and the NLP stopped after {UNREALIZABLE_START_RESTO} "
+                             f"successive restoration iterations, at iteration {raw['iterations']} (the cap "
+                             "for such starts)")
         return self._finish(scene, nlp, raw, reference, mech, notes, red, start=(th1, ev))
 
     def _start(self, scene: Scene, reference: Configuration, ev: Evaluation, theta: np.ndarray,
