@@ -368,9 +368,10 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
     layout LP's polished grid mechanism as a candidate, :mod:`sbopt.search.grid`);
     ``optimum["space"]`` names it and ``optimum["unique"]`` refers to it, among the families the search
     decided (``optimum["undecided"]`` counts the others, and the note says so when there are any).
-    ``grid``: the candidate's grid nodes per side (None: :data:`sbopt.search.grid.DEFAULT_GRID` in the branched space, none in
-    the paper's; 0: none). In the paper's space a grid is a check only: ``optimum["global_check"]``
-    says whether the grid layout beats the best family, and the note says so when it does.
+    ``grid``: the candidate's grid nodes per side (None: :data:`sbopt.search.grid.DEFAULT_GRID` in the
+    branched space, none in the paper's; 0: none). In the paper's space a grid is a check only:
+    ``optimum["global_check"]`` says whether the grid layout beats the best family, and the note says
+    so when it does.
     """
     from sbopt.search.generate import check_space
     from sbopt.search.grid import DEFAULT_GRID, check_grid, global_check, grid_outcome
@@ -432,24 +433,27 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
         check = global_check(grid_oc, best_family, rtol, atol)
         optimum["global_check"] = check
         if check["below_best"] is None:
-            optimum["note"] = ((optimum.get("note", "") + "; ") if optimum.get("note") else "") + (
-                f"the global check on the {check['grid']} grid is undecided: {check.get('reason', '')}")
+            _append_note(optimum, f"the global check on the {check['grid']} grid is undecided: "
+                                  f"{check.get('reason', '')}")
         if check["below_best"]:
-            optimum["note"] = ((optimum.get("note", "") + "; ") if optimum.get("note") else "") + (
-                f"the {check['grid']} grid layout is below the best family: "
-                + ("it is the optimum of this space" if space == "branched" else
-                   "the paper-class optimum is not the global one (rank in the branched space: "
-                   "--space branched, or space='branched')"))
+            _append_note(optimum, f"the {check['grid']} grid layout is below the best family: "
+                                  + ("it is the optimum of this space" if space == "branched" else
+                                     "the paper-class optimum is not the global one (rank in the branched space: "
+                                     "--space branched, or space='branched')"))
     limits = {"max_cells": max_cells, "max_reflections": max_reflections, "rtol": rtol, "atol": atol,
               "families": len(fams), "retries": retries, "seed": seed, "space": space, "grid": grid}
     return Ranking(scene, confs, classes, optimum, limits, outcomes)
+
+
+def _append_note(optimum: dict, text: str) -> None:
+    """Add ``text`` to the optimum's note, after what it already says."""
+    optimum["note"] = f"{optimum['note']}; {text}" if optimum.get("note") else text
 
 
 def _optimum(confs, classes, outcomes, fams, space: str, text: str) -> dict:
     """The optimum: its class, whether it is unique in the searched space, the margin to the runner-up,
     and how many families are undecided (``undecided``: solver_failed; "unique" and the margin compare
     the others)."""
-    counts = {v: sum(1 for o in outcomes if o["verdict"] == v) for v in VERDICTS}
     # the families' undecided outcomes (a grid candidate has one attempt, and the global check reports it)
     names = {f.name for f in fams}
     undecided = sum(1 for o in outcomes if o["verdict"] == "solver_failed" and o["family"] in names)
@@ -466,6 +470,7 @@ def _optimum(confs, classes, outcomes, fams, space: str, text: str) -> dict:
                            f"{len(fams)} failed in the solver from every start (undecided, listed in failures), "
                            "and one of them may reach this e or a lower one")
         return out
+    counts = {v: sum(1 for o in outcomes if o["verdict"] == v) for v in VERDICTS}
     # a result, not an error: say so instead of returning an empty list silently
     return {"unique": False, "margin": None, "class": None, "labels": [], "space": space, "space_description": text,
             "undecided": undecided,
