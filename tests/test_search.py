@@ -211,6 +211,41 @@ def test_rank_that_cannot_fit_in_memory_is_refused_before_any_work(capsys):
     assert "--max-memory" in err and "--max-cells" in err and time.perf_counter() - t0 < 5
 
 
+def test_a_dropped_solver_is_freed_without_a_garbage_collection(monkeypatch):
+    """The memory budget drops kept solvers and runs no ``gc.collect`` (it cost 73 ms a time): that is
+    sound only if nothing keeps a dropped solver alive in a reference cycle. The SECOND METHOD is
+    Python's own bookkeeping: with the cyclic collector off, a weak reference to every dropped solver
+    and to each of its compiled NLPs is dead as soon as the solver leaves the process's store."""
+    import gc
+    import weakref
+
+    import sbopt.search.run as run
+    from sbopt.search.generate import generate_families
+
+    sc = Scene.from_aspect(0.6, mu=0.2176)
+    fams = [f for f in generate_families(2, 1) if f.kind in ("lattice", "mirrored", "x")]
+    run.clear_solvers()
+    monkeypatch.setattr(run, "SOLVER_MEMORY", -2**62)  # always over: every family drops the one before
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        refs = []
+        for fam in fams:
+            run._decide(fam, sc, 0, 0)
+            solver = run.solvers().get(fam.name)  # none when a screen or one evaluation decided it
+            if solver is None:
+                continue
+            refs.append((fam.name, weakref.ref(solver), [weakref.ref(n) for n in solver._nlps.values()]))
+            del solver
+        run.clear_solvers()
+        alive = [(name, s() is not None, sum(n() is not None for n in nlps)) for name, s, nlps in refs]
+    finally:
+        if was_enabled:
+            gc.enable()
+    assert len(refs) >= 3 and all(nlps for _, _, nlps in refs)  # solvers that compiled NLPs were dropped
+    assert all(not s and n == 0 for _, s, n in alive), alive
+
+
 def test_the_solver_memory_budget_drops_solvers_and_changes_no_result(monkeypatch):
     """With a budget that is always exceeded (negative: resident memory may even shrink in a long test
     session) every process keeps only the solver in use (the others are dropped and rebuilt from the

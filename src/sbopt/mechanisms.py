@@ -104,6 +104,12 @@ class _MarginLP:
         h.addVars(m + 1, lower, upper)
         h.changeColCost(m, -1.0)
         self.h, self.m, self.signs = h, m, []
+        # the rows HiGHS is given, made once: ``-s g_k`` and the margin's column for a strict sign s, ``g_k``
+        # for a zero one; and the signs so far as an array (``_holds`` reads them on every answer)
+        self._index = (np.arange(m, dtype=np.int32), np.arange(m + 1, dtype=np.int32))
+        ones = np.ones((G.shape[0], 1))
+        self._rows = {1: np.hstack([-G, ones]), -1: np.hstack([G, ones])}
+        self._sg = np.zeros(G.shape[0])
         # the LP layer's feasibility scale: max(1, |finite bounds|)
         self.tol = DEFAULT.lp_feasibility * max(1.0, bound, scale, float(np.max(np.abs(c), initial=0.0)))
 
@@ -117,12 +123,11 @@ class _MarginLP:
         k, m, hp = len(self.signs), self.m, self.hp
         g, ck = self.G[k], self.c[k]
         if s == 0:
-            idx, val, lo, hi = np.arange(m, dtype=np.int32), np.asarray(g, float), -ck, -ck
+            self.h.addRow(-ck, -ck, m, self._index[0], g)
         else:
-            idx = np.arange(m + 1, dtype=np.int32)
-            val, lo, hi = np.append(-s * np.asarray(g, float), 1.0), -hp.kHighsInf, s * ck
-        self.h.addRow(lo, hi, len(idx), idx, val)
+            self.h.addRow(-hp.kHighsInf, s * ck, m + 1, self._index[1], self._rows[s][k])
         self.signs.append(s)
+        self._sg[k] = s
         if parent is not None and s != 0 and s * (ck + float(np.dot(g, parent[0]))) >= parent[1]:
             return parent
         self.h.run()
@@ -138,20 +143,21 @@ class _MarginLP:
 
     def _holds(self, t, margin) -> bool:
         k = len(self.signs)
-        if not (np.isfinite(margin) and np.all(np.isfinite(t))):
+        if not (math.isfinite(margin) and np.isfinite(t).all()):
             return False
-        if not (margin <= self.scale + self.tol and np.max(np.abs(t), initial=0.0) <= self.bound + self.tol):
+        if not (margin <= self.scale + self.tol and np.abs(t).max(initial=0.0) <= self.bound + self.tol):
             return False
         r = self.c[:k] + self.G[:k] @ t
-        sg = np.asarray(self.signs, float)
+        sg = self._sg[:k]
         # equalities |r| <= tol; strict rows sign * r - margin >= -tol, i.e. -(sign * r - margin) <= tol
         short = np.where(sg == 0, np.abs(r), -(sg * r - margin))
-        return bool(np.max(short, initial=-np.inf) <= self.tol)
+        return bool(short.max(initial=-np.inf) <= self.tol)
 
     def pop(self) -> None:
         k = len(self.signs) - 1
         self.h.deleteRows(1, np.array([k], dtype=np.int32))
         self.signs.pop()
+        self._sg[k] = 0.0
 
 
 def _central(G, c, signs, margin, bound):
@@ -279,8 +285,9 @@ def faces(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096, tolerances: To
     leaves: list[tuple[list[int], tuple]] = []  # (pattern, its margin LP's point and margin)
     margin_lp = _MarginLP(G, c, bound, scale)
 
-    def dfs(prefix: list[int], r) -> None:
-        # ``r`` is the margin LP of ``prefix``, solved by the caller when it checked the prefix
+    def dfs(prefix: list[int], r, strict: bool) -> None:
+        # ``r`` is the margin LP of ``prefix``, solved by the caller when it checked the prefix;
+        # ``strict``: some sign of ``prefix`` is not zero
         if len(leaves) >= max_patterns:
             return
         k = len(prefix)
@@ -288,19 +295,21 @@ def faces(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096, tolerances: To
             leaves.append((list(prefix), r))
             return
         for s in allowed[k]:
-            trial = prefix + [s]
-            rt = margin_lp.push(s, r)  # the margin LP of ``trial`` (as _feasible would solve it)
+            rt = margin_lp.push(s, r)  # the margin LP of prefix + [s] (as _feasible would solve it)
             try:
                 if rt is None:
                     continue
-                strict = any(x != 0 for x in trial)
-                if strict and rt[1] <= zero_tol:
+                if (strict or s != 0) and rt[1] <= zero_tol:
                     continue
-                dfs(trial, rt)
+                prefix.append(s)
+                try:
+                    dfs(prefix, rt, strict or s != 0)
+                finally:
+                    prefix.pop()
             finally:
                 margin_lp.pop()
 
-    dfs([], None)
+    dfs([], None, False)
     if len(leaves) >= max_patterns:
         raise RuntimeError(
             f"more than {max_patterns} slip-sign patterns: the layout has too many free velocity modes"

@@ -69,7 +69,7 @@ def independent_rows(G, x, p, lbg, ubg, x_ref, p_ref, tol: float = DEFAULT.rank)
     eq = np.flatnonzero(lbg == ubg)
     keep_eq = eq
     if len(eq):
-        J = np.asarray(ca.Function("J", [x, p], [ca.jacobian(G, x)])(x_ref, p_ref))[eq]
+        J = _dense(ca.Function("J", [x, p], [ca.jacobian(G, x)])(x_ref, p_ref))[eq]
         if not np.all(np.isfinite(J)):
             raise RuntimeError("the constraints are not finite at the reference point (degenerate geometry)")
         _, R, piv = scipy.linalg.qr(J.T, pivoting=True, mode="economic")
@@ -77,6 +77,15 @@ def independent_rows(G, x, p, lbg, ubg, x_ref, p_ref, tol: float = DEFAULT.rank)
         rank = int(np.sum(d > tol * max(1.0, d.max() if d.size else 1.0)))
         keep_eq = np.sort(eq[piv[:rank]])
     return np.sort(np.concatenate([keep_eq, np.flatnonzero(lbg != ubg)])).astype(int)
+
+
+def _dense(M: ca.DM) -> np.ndarray:
+    """``M`` as a dense numpy array, from its nonzeros (the same numbers as ``numpy.asarray(M)``, which
+    goes entry by entry: a tenth of the time on a lattice's 500 x 500 Jacobian)."""
+    out = np.zeros(M.shape)
+    rows, cols = M.sparsity().get_triplet()
+    out[np.asarray(rows, int), np.asarray(cols, int)] = np.asarray(M.nonzeros(), float)
+    return out
 
 
 def reduced_parameters(th, n: int, reduction: Reduction | None) -> list:
@@ -176,7 +185,10 @@ class FamilyNLP:
         g, lbg, ubg = [], [], []
 
         def add(expr, lo, hi):
-            expr = ca.vec(ca.SX(expr))
+            if type(expr) is not ca.SX:  # a number or a list; converting an SX again costs two CasADi calls
+                expr = ca.SX(expr)
+            if expr.shape[1] != 1:
+                expr = ca.vec(expr)
             g.append(expr)
             lbg.extend([lo] * expr.shape[0])
             ubg.extend([hi] * expr.shape[0])
@@ -188,8 +200,9 @@ class FamilyNLP:
             if s != 0:
                 add(s * dv[k], 0.0, ca.inf)
                 ty, tx = geo.tangents[k][1], geo.tangents[k][0]
-                sy = np.sign(reference.tangents[k][1]) or 1.0
-                sx = np.sign(reference.tangents[k][0]) or 1.0
+                # Python floats: a numpy scalar times a CasADi symbol takes numpy's slower way to CasADi
+                sy = float(np.sign(reference.tangents[k][1]) or 1.0)
+                sx = float(np.sign(reference.tangents[k][0]) or 1.0)
                 add(sy * ty - mu * sx * tx, angle_margin, ca.inf)
             else:
                 add(dv[k], 0.0, 0.0)

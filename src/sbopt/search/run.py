@@ -34,7 +34,6 @@ every number of workers (only timings differ).
 from __future__ import annotations
 
 import dataclasses
-import gc
 import logging
 import math
 import os
@@ -138,9 +137,10 @@ def _solver(family: Family) -> FamilySolver:
     while len(_SOLVERS) > MAX_SOLVERS:
         del _SOLVERS[next(iter(_SOLVERS))]
     if len(_SOLVERS) > 1 and resident_bytes() - (_BASELINE[0] if _BASELINE else 0) > SOLVER_MEMORY:
+        # a dropped solver is freed by reference counting (a test): no garbage collection is run, which
+        # here cost 73 ms a time, on every family once the process's memory stays above the budget
         while len(_SOLVERS) > 1:
             del _SOLVERS[next(iter(_SOLVERS))]
-        gc.collect()
     return solver
 
 
