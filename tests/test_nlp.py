@@ -287,3 +287,50 @@ def test_a_start_that_is_not_realizable_gets_one_capped_pass(monkeypatch):
     if res.status == "Maximum_Iterations_Exceeded":
         cap = "restoration iterations" if res.iterations < method.UNREALIZABLE_START_ITER else "iterations (the cap"
         assert any(cap in n for n in res.notes), res.notes
+
+
+def test_the_reduced_nlp_is_the_full_one_on_the_fixed_points(monkeypatch):
+    """Lattice 3x2 from its uniform start, frictionless walls (tan(beta) = 0.6): its NLP on the fixed points
+    of its symmetries and the full NLP of the symmetry-breaking check are made from one set of
+    expressions (built once: a spy counts the builds). IDENTITY of the reduction: at random points the
+    reduced NLP's objective and rows equal the full NLP's at the expanded parameters
+    ``theta = matrix @ th + offset`` (same v and f), followed by the dependent parameters themselves
+    (their own bounds as rows); the reduced solution is a feasible point of the full NLP."""
+    import sbopt.nlp.method as method
+    from sbopt.nlp.problem import FamilyNLP, full_problem, scene_parameters
+
+    builds = []
+    monkeypatch.setattr(method, "full_problem", lambda *a, **k: builds.append(a[0].name) or full_problem(*a, **k))
+    monkeypatch.setenv("SBOPT_NO_CACHE", "1")
+    fam = lattice(3, 2)
+    sc = Scene.from_aspect(0.6, mu=0.2176)
+    solver = FamilySolver(fam)
+    res = solver.solve(sc)
+    assert res.success and res.symmetry and res.symmetry_check == "stable"
+    assert builds == [fam.name]  # the reduced NLP and the check's full one: one build
+    nlps = list(solver._nlps.values())
+    red_nlp = next(n for n in nlps if n.reduction is not None)
+    full_nlp = next(n for n in nlps if n.reduction is None)
+    red = red_nlp.reduction
+    T = np.asarray(red.matrix, float).reshape(fam.n_params, red.n_free)
+    p = scene_parameters(sc)
+    rng = np.random.default_rng(3)
+    n_rest = red_nlp.n_vars - red.n_free
+    for _ in range(5):
+        th = rng.uniform(0.2, 0.4, red.n_free)
+        rest = rng.standard_normal(n_rest)
+        theta = T @ th + np.asarray(red.offset, float)
+        g_red = np.asarray(red_nlp._g_all(np.concatenate([th, rest]), p)).ravel()
+        g_full = np.asarray(full_nlp._g_all(np.concatenate([theta, rest]), p)).ravel()
+        dependent = [theta[i] for i in red.dependent]
+        assert len(g_red) == len(g_full) + len(dependent)
+        np.testing.assert_allclose(g_red, np.concatenate([g_full, dependent]), rtol=1e-13, atol=1e-13)
+        f_red = float(red_nlp._fg(np.concatenate([th, rest]), p)[0])
+        f_full = float(full_nlp._fg(np.concatenate([theta, rest]), p)[0])
+        assert f_red == pytest.approx(f_full, rel=1e-13, abs=1e-13)
+    x_red = res.x if len(res.x) == red_nlp.n_vars else None  # the symmetric optimum (the check kept it)
+    assert x_red is not None and len(red.dependent) > 0
+    x_full = np.concatenate([T @ x_red[: red.n_free] + np.asarray(red.offset, float), x_red[red.n_free:]])
+    g = np.asarray(full_nlp._g_all(x_full, p)).ravel()
+    assert np.max(np.concatenate([full_nlp._lbg_all - g, g - full_nlp._ubg_all])) <= 1e-9
+    assert isinstance(red_nlp, FamilyNLP) and solver._full is None  # the expressions do not outlive the solve

@@ -39,7 +39,7 @@ from sbopt.evaluate import Evaluation, evaluate
 from sbopt.families.base import Family
 from sbopt.families.symmetry import Reduction
 from sbopt.families.symmetry import reduction as symmetry_reduction
-from sbopt.nlp.problem import FamilyNLP, Mechanism, scene_parameters
+from sbopt.nlp.problem import FamilyNLP, FullProblem, Mechanism, full_problem, scene_parameters
 from sbopt.nlp.projection import Projection
 from sbopt.nlp.result import OptimizationResult
 from sbopt.scene import Scene
@@ -118,14 +118,24 @@ class FamilySolver:
         self.check_failed = bool(check_failed)
         self._nlps: dict[tuple, FamilyNLP] = {}
         self._proj: dict[tuple, Projection] = {}
+        self._full: tuple | None = None  # (topology and mechanism, FullProblem) during a solve
 
     def _nlp(self, reference: Configuration, mech: Mechanism, x_ref, p_ref, red: Reduction | None,
              fresh: bool = False) -> FamilyNLP:
-        key = (reference.canonical_key(symmetric=False), len(reference.segments), mech, red)
+        shape = (reference.canonical_key(symmetric=False), len(reference.segments), mech)
+        key = shape + (red,)
         if fresh or key not in self._nlps:
             self._nlps[key] = FamilyNLP(self.family, reference, mech, x_ref, p_ref, self.angle_margin, self.options,
-                                        reduction=red)
+                                        reduction=red, full=lambda: self._full_problem(shape, reference, mech))
         return self._nlps[key]
+
+    def _full_problem(self, shape: tuple, reference: Configuration, mech: Mechanism) -> FullProblem:
+        """The expressions of the NLPs of one topology and mechanism (:class:`sbopt.nlp.problem.FullProblem`),
+        kept for the next NLP of the same ones within a :meth:`solve`: the symmetry-breaking check's full
+        NLP follows the reduced one it checks, and is then made from the same expressions."""
+        if self._full is None or self._full[0] != shape:
+            self._full = (shape, full_problem(self.family, reference, mech, self.angle_margin))
+        return self._full[1]
 
     def _project(self, reference: Configuration, scene: Scene, theta0: np.ndarray, red: Reduction | None):
         key = (reference.canonical_key(symmetric=False), red)
@@ -168,6 +178,17 @@ class FamilySolver:
         starts += [fam.random_theta(rng) for _ in range(multistart)]
         best: OptimizationResult | None = None
         failures = []
+        try:
+            best = self._best_of(scene, starts, warm, theta0, mode, rng, failures)
+        finally:
+            self._full = None  # the expressions serve one solve: only the compiled NLPs are kept
+        if best is None:
+            raise RuntimeError(f"{fam.name}: no start gave an admissible layout ({'; '.join(failures[:3])})")
+        return best
+
+    def _best_of(self, scene, starts, warm, theta0, mode, rng, failures) -> OptimizationResult | None:
+        """The best result over ``starts`` (:meth:`solve`); each start's failure is appended to ``failures``."""
+        best: OptimizationResult | None = None
         for k, th0 in enumerate(starts):
             resuming = k == 0 and theta0 is None and warm is not None and warm.x is not None
             if mode == "off":
@@ -187,8 +208,6 @@ class FamilySolver:
                 continue
             if best is None or (res.success and (not best.success or res.dissipation < best.dissipation)):
                 best = res
-        if best is None:
-            raise RuntimeError(f"{fam.name}: no start gave an admissible layout ({'; '.join(failures[:3])})")
         return best
 
     def _resume(self, scene: Scene, warm: OptimizationResult | None, red: Reduction | None):

@@ -21,6 +21,10 @@ in the forces; that form is the default (``objective="stress"``): it converges w
 bilinear ``sum mu N s dv`` stalls on degenerate, flat minima (a lattice's cell heights).
 ``objective="dissipation"`` uses ``Edot`` with the slip signs fixed (smooth, no ``|dv|``).
 Both values are reported for every solution and must agree (a test).
+
+The expressions are built once per family, reference and mechanism over the whole parameter vector
+(:func:`full_problem`); an NLP on the fixed points of a symmetry substitutes the reduced parameters
+into them, and the full NLP uses them as they are (:class:`FamilyNLP`).
 """
 
 from __future__ import annotations
@@ -42,7 +46,7 @@ from sbopt.nlp.solver import IPOPT_OPTIONS, LBFGS, CompiledSolvers
 from sbopt.statics import ForceLayout, statics_system
 from sbopt.tolerances import DEFAULT
 
-__all__ = ["Mechanism", "FamilyNLP", "IPOPT_OPTIONS", "LBFGS", "scene_parameters", "independent_rows", "add_topology",
+__all__ = ["Mechanism", "FamilyNLP", "FullProblem", "full_problem", "IPOPT_OPTIONS", "LBFGS", "scene_parameters", "independent_rows", "add_topology",
            "reduced_parameters", "reduced_bounds"]
 
 @dataclass(frozen=True)
@@ -142,18 +146,117 @@ def _cache_key(family, reference, mechanism, reduction, angle_margin, options, o
                         sorted((options or {}).items()), objective, point)
 
 
+@dataclass(frozen=True, eq=False)  # holds CasADi expressions: compared by identity
+class FullProblem:
+    """One family, reference topology and mechanism over the family's whole parameter vector: the CasADi
+    symbols ``theta``, ``v``, ``f``, ``p``, every constraint row ``G`` (none dropped) with its bounds, the
+    objective and the quantities reported. A symmetric start's NLP on the fixed points of a symmetry and
+    the full NLP of its symmetry-breaking check are both made from it (:class:`FamilyNLP`), so that the
+    expressions are built once, in Python, and substituted in CasADi."""
+
+    theta: ca.SX
+    v: ca.SX
+    f: ca.SX
+    p: ca.SX
+    G: ca.SX
+    lbg: np.ndarray
+    ubg: np.ndarray
+    objective: ca.SX
+    e: ca.SX
+    sigma_yy: ca.SX
+    dv: ca.SX
+    w: ca.SX
+    angles: ca.SX
+    layout: ForceLayout
+
+
+def full_problem(family: Family, reference: Configuration, mechanism: Mechanism,
+                 angle_margin: float = DEFAULT.angle_margin, objective: str = "stress") -> FullProblem:
+    """The constraints and objective of the module docstring over the family's whole parameter vector."""
+    topo = reference.topology
+    p = ca.SX.sym("p", 5)
+    mu, mu_w, sxx, Lx, Ly = (p[i] for i in range(5))
+    th = ca.SX.sym("theta", family.n_params)
+    nv = 2 * topo.n_domains
+    v = ca.SX.sym("v", nv)
+    theta = reduced_parameters(th, family.n_params, None)
+    geo = geometry(reference, family.build(theta, Lx, Ly), Lx, Ly)
+    fr = mechanism.frictional
+    stat, layout = statics_system(topo, geo.normals, geo.tangents, geo.contact_lengths,
+                                  mechanism.segment_signs, mechanism.contact_signs, mu, mu_w, sxx, fr)
+    f = ca.SX.sym("f", layout.size)
+    g, lbg, ubg = [], [], []
+
+    def add(expr, lo, hi):
+        if type(expr) is not ca.SX:  # a number or a list; converting an SX again costs two CasADi calls
+            expr = ca.SX(expr)
+        if expr.shape[1] != 1:
+            expr = ca.vec(expr)
+        g.append(expr)
+        lbg.extend([lo] * expr.shape[0])
+        ubg.extend([hi] * expr.shape[0])
+
+    add(kinematic_system(topo, geo.normals, Lx / 2, Ly / 2).residual(v), 0.0, 0.0)
+    add(stat.residual(f), 0.0, 0.0)
+    dv = slip_system(topo, geo.tangents).residual(v)
+    for k, s in enumerate(mechanism.segment_signs):
+        if s != 0:
+            add(s * dv[k], 0.0, ca.inf)
+            ty, tx = geo.tangents[k][1], geo.tangents[k][0]
+            # Python floats: a numpy scalar times a CasADi symbol takes numpy's slower way to CasADi
+            sy = float(np.sign(reference.tangents[k][1]) or 1.0)
+            sx = float(np.sign(reference.tangents[k][0]) or 1.0)
+            add(sy * ty - mu * sx * tx, angle_margin, ca.inf)
+        else:
+            add(dv[k], 0.0, 0.0)
+    w = wall_slip_system(topo).residual(v)
+    if fr:
+        for c, s in enumerate(mechanism.contact_signs):
+            add(s * w[c] if s != 0 else w[c], 0.0, ca.inf if s != 0 else 0.0)
+    for jt, jn, coef, const in layout.cones:
+        bound = const + (coef * f[jn] if jn >= 0 else 0.0)
+        add(f[jt] - bound, -ca.inf, 0.0)
+        add(-f[jt] - bound, -ca.inf, 0.0)
+    for expr, lo, hi in family.constraints(theta):
+        add(expr, lo, hi)
+    if family.keep_topology:
+        add_topology(add, reference, geo.nodes, Lx, Ly)
+
+    edot = 0.0
+    for k, s in enumerate(mechanism.segment_signs):
+        if s != 0:
+            edot = edot + mu * f[k] * s * dv[k]
+    if fr:
+        for c, (d, wall) in enumerate(topo.contacts):
+            s = mechanism.contact_signs[c]
+            if s == 0:
+                continue
+            normal = f[layout.comp_index(c)] if wall in COMPRESSING_WALLS else sxx * geo.contact_lengths[c]
+            edot = edot + mu_w * normal * s * w[c]
+    e = edot / (sxx * Lx * Ly)
+    comp = [layout.comp_index(c) for c in layout.comp]
+    sigma_yy = (ca.sum1(ca.vertcat(*[f[i] for i in comp])) if comp else 0.0) / (2 * Lx)
+    G = ca.vertcat(*g) if g else ca.SX.zeros(0, 1)
+    obj = (sigma_yy / sxx - 1.0) if objective == "stress" else e
+    angles = ca.vertcat(*[ca.atan2(ca.fabs(t[1]), ca.fabs(t[0])) for t in geo.tangents])
+    return FullProblem(th, v, f, p, G, np.array(lbg, float), np.array(ubg, float), ca.SX(obj), ca.SX(e),
+                       ca.SX(sigma_yy), ca.SX(dv), ca.SX(w), angles, layout)
+
+
 class FamilyNLP:
     """One family, one reference topology, one mechanism: the NLP and its solver.
 
     Attributes ``n_vars`` and ``n_cons`` give the size (``dropped``: dependent equalities
     left out); ``index`` maps variable names (``theta``, ``v``, ``N``, ``Nc``, ``T``) to
     slices of ``x``. ``x_ref``, ``p_ref``: a reference point (an admissible mechanism)
-    where the independent equalities are chosen.
+    where the independent equalities are chosen. ``full``: the :class:`FullProblem` of this family,
+    reference and mechanism, or a function that gives it (called only when the problem is not read
+    from the cache); None builds it.
     """
 
     def __init__(self, family: Family, reference: Configuration, mechanism: Mechanism,
                  x_ref: np.ndarray, p_ref: np.ndarray, angle_margin: float = DEFAULT.angle_margin, options: dict | None = None,
-                 objective: str = "stress", reduction: Reduction | None = None):
+                 objective: str = "stress", reduction: Reduction | None = None, full=None):
         self.family, self.reference, self.mechanism = family, reference, mechanism
         self.reduction = reduction
         self.x_ref, self.p_ref = np.array(x_ref, float), np.array(p_ref, float)
@@ -163,83 +266,35 @@ class FamilyNLP:
             self.cached = True
             return
         self.cached = False
-        self._build(family, reference, mechanism, x_ref, p_ref, angle_margin, options, objective, reduction)
+        self._build(family, reference, mechanism, x_ref, p_ref, angle_margin, options, objective, reduction, full)
         if key is not None:
             cache.store(key, self._dump())
 
-    def _build(self, family, reference, mechanism, x_ref, p_ref, angle_margin, options, objective, reduction):
-        topo = reference.topology
-        p = ca.SX.sym("p", 5)
-        mu, mu_w, sxx, Lx, Ly = (p[i] for i in range(5))
-        n_th = family.n_params if reduction is None else reduction.n_free
-        th = ca.SX.sym("theta", n_th)
-        nv = 2 * topo.n_domains
-        v = ca.SX.sym("v", nv)
-        theta = reduced_parameters(th, family.n_params, reduction)
-        geo = geometry(reference, family.build(theta, Lx, Ly), Lx, Ly)
-        fr = mechanism.frictional
-        stat, layout = statics_system(topo, geo.normals, geo.tangents, geo.contact_lengths,
-                                      mechanism.segment_signs, mechanism.contact_signs, mu, mu_w, sxx, fr)
-        f = ca.SX.sym("f", layout.size)
+    def _build(self, family, reference, mechanism, x_ref, p_ref, angle_margin, options, objective, reduction, full):
+        fp = full() if callable(full) else full
+        if fp is None:
+            fp = full_problem(family, reference, mechanism, angle_margin, objective)
+        layout, p, v, f = fp.layout, fp.p, fp.v, fp.f
         self.layout = layout
-        g, lbg, ubg = [], [], []
-
-        def add(expr, lo, hi):
-            if type(expr) is not ca.SX:  # a number or a list; converting an SX again costs two CasADi calls
-                expr = ca.SX(expr)
-            if expr.shape[1] != 1:
-                expr = ca.vec(expr)
-            g.append(expr)
-            lbg.extend([lo] * expr.shape[0])
-            ubg.extend([hi] * expr.shape[0])
-
-        add(kinematic_system(topo, geo.normals, Lx / 2, Ly / 2).residual(v), 0.0, 0.0)
-        add(stat.residual(f), 0.0, 0.0)
-        dv = slip_system(topo, geo.tangents).residual(v)
-        for k, s in enumerate(mechanism.segment_signs):
-            if s != 0:
-                add(s * dv[k], 0.0, ca.inf)
-                ty, tx = geo.tangents[k][1], geo.tangents[k][0]
-                # Python floats: a numpy scalar times a CasADi symbol takes numpy's slower way to CasADi
-                sy = float(np.sign(reference.tangents[k][1]) or 1.0)
-                sx = float(np.sign(reference.tangents[k][0]) or 1.0)
-                add(sy * ty - mu * sx * tx, angle_margin, ca.inf)
-            else:
-                add(dv[k], 0.0, 0.0)
-        w = wall_slip_system(topo).residual(v)
-        if fr:
-            for c, s in enumerate(mechanism.contact_signs):
-                add(s * w[c] if s != 0 else w[c], 0.0, ca.inf if s != 0 else 0.0)
-        for jt, jn, coef, const in layout.cones:
-            bound = const + (coef * f[jn] if jn >= 0 else 0.0)
-            add(f[jt] - bound, -ca.inf, 0.0)
-            add(-f[jt] - bound, -ca.inf, 0.0)
-        for expr, lo, hi in family.constraints(theta):
-            add(expr, lo, hi)
-        if family.keep_topology:
-            add_topology(add, reference, geo.nodes, Lx, Ly)
+        nv = int(v.shape[0])
         th_lower, th_upper, dependent = reduced_bounds(family, reduction)
-        for i, lo, hi in dependent:
-            add(theta[i], lo, hi)
-
-        edot = 0.0
-        for k, s in enumerate(mechanism.segment_signs):
-            if s != 0:
-                edot = edot + mu * f[k] * s * dv[k]
-        if fr:
-            for c, (d, wall) in enumerate(topo.contacts):
-                s = mechanism.contact_signs[c]
-                if s == 0:
-                    continue
-                normal = f[layout.comp_index(c)] if wall in COMPRESSING_WALLS else sxx * geo.contact_lengths[c]
-                edot = edot + mu_w * normal * s * w[c]
-        e = edot / (sxx * Lx * Ly)
-        comp = [layout.comp_index(c) for c in layout.comp]
-        sigma_yy = (ca.sum1(ca.vertcat(*[f[i] for i in comp])) if comp else 0.0) / (2 * Lx)
+        exprs = [fp.G, fp.objective, fp.e, fp.sigma_yy, fp.dv, fp.w, fp.angles]
+        lbg, ubg = fp.lbg, fp.ubg
+        if reduction is None:
+            th = fp.theta
+        else:
+            # the fixed points of the symmetry: the full problem with theta = matrix @ th + offset
+            th = ca.SX.sym("theta", reduction.n_free)
+            theta = reduced_parameters(th, family.n_params, reduction)
+            exprs = ca.substitute(exprs, [fp.theta], [ca.vertcat(*theta)])
+            if dependent:  # a dependent parameter's own bounds become rows
+                exprs[0] = ca.vertcat(exprs[0], *[theta[i] for i, _, _ in dependent])
+                lbg = np.concatenate([lbg, [lo for _, lo, _ in dependent]])
+                ubg = np.concatenate([ubg, [hi for _, _, hi in dependent]])
+        G, obj, e, sigma_yy, dv, w, angles = exprs
+        n_th = int(th.shape[0])
 
         x = ca.vertcat(th, v, f)
-        G = ca.vertcat(*g) if g else ca.SX.zeros(0, 1)
-        lbg, ubg = np.array(lbg, float), np.array(ubg, float)
         self._g_all = ca.Function("g_all", [x, p], [G])
         self._lbg_all, self._ubg_all = lbg, ubg
         keep = independent_rows(G, x, p, lbg, ubg, x_ref, p_ref)
@@ -263,10 +318,9 @@ class FamilyNLP:
         ubx[self.index["theta"]] = th_upper
         lbx[n0 : n0 + K + Cc] = 0.0
         self.lbx, self.ubx = lbx, ubx
-        obj = (sigma_yy / sxx - 1.0) if objective == "stress" else e
         self._fg = ca.Function("fg", [x, p], [obj, G])
         self._solvers_from(self._fg, options)
-        self._aux = ca.Function("aux", [x, p], [e, sigma_yy, dv, w, ca.vertcat(*[ca.atan2(ca.fabs(t[1]), ca.fabs(t[0])) for t in geo.tangents])])
+        self._aux = ca.Function("aux", [x, p], [e, sigma_yy, dv, w, angles])
 
     _ARRAYS = ("lbg", "ubg", "lbx", "ubx", "_lbg_all", "_ubg_all")
 
