@@ -176,8 +176,7 @@ class FamilySolver:
         starts = [np.asarray(theta0 if theta0 is not None else (warm.theta if warm is not None else fam.theta0), float)]
         rng = np.random.default_rng(0 if seed is None else seed)  # reproducible: the same draws on every run
         starts += [fam.random_theta(rng) for _ in range(multistart)]
-        best: OptimizationResult | None = None
-        failures = []
+        failures: list[str] = []
         try:
             best = self._best_of(scene, starts, warm, theta0, mode, rng, failures)
         finally:

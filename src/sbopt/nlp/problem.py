@@ -46,8 +46,8 @@ from sbopt.nlp.solver import IPOPT_OPTIONS, LBFGS, CompiledSolvers
 from sbopt.statics import ForceLayout, statics_system
 from sbopt.tolerances import DEFAULT
 
-__all__ = ["Mechanism", "FamilyNLP", "FullProblem", "full_problem", "IPOPT_OPTIONS", "LBFGS", "scene_parameters", "independent_rows", "add_topology",
-           "reduced_parameters", "reduced_bounds"]
+__all__ = ["Mechanism", "FamilyNLP", "FullProblem", "full_problem", "IPOPT_OPTIONS", "LBFGS", "scene_parameters",
+           "independent_rows", "add_topology", "reduced_parameters", "reduced_bounds"]
 
 @dataclass(frozen=True)
 class Mechanism:
