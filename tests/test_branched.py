@@ -269,26 +269,30 @@ def test_an_undecided_global_check_says_so():
 
 
 @pytest.mark.slow
-def test_a_polished_grid_layout_whose_vertices_met_still_counts_at_2_28():
-    """At tan(beta) = 2.28 the polish of the 11 x 11 grid layout ends where two or more vertices meet:
-    whether the rebuilt arrangement keeps the grid's topology flips with a 2e-16 change of the aspect
-    ratio (measured: they meet at 2.2800000000000002 and not at 2.28), at the same e. The candidate is
-    the layout the EVALUATOR checked either way: both aspect ratios give the same s to 1e-7 (a
-    stability check: the two problems differ by round-off), both below the unpolished grid layout, and
-    the ranked bands fed back to the evaluator give that s; its wall forces give it too (s = 1 + e)."""
+def test_the_polished_grid_layout_at_2_28_is_stable_under_round_off():
+    """At tan(beta) = 2.28 the polish of the 11 x 11 grid layout can end where two or more vertices meet,
+    and whether they do changed with a 2e-16 change of the aspect ratio on one machine (they met at
+    2.2800000000000002 and not at 2.28) and with neither on another: round-off decides it. The candidate
+    is the layout the EVALUATOR checked either way: both aspect ratios give the same s to 1e-7 (the two
+    problems differ by round-off), both below the unpolished grid layout, the ranked bands fed back to the
+    evaluator give that s, its wall forces give it too (s = 1 + e), and the note says that vertices met
+    exactly when the polished arrangement is not the grid layout's (isomorphism, checked here)."""
+    from sbopt.layout.polish import layout_family
+    from sbopt.layout.search import layout_search
     from sbopt.search.grid import grid_outcome
 
-    values, met = [], []
+    values = []
     for t in (2.28, 2.2800000000000002):
         sc = frictional(t)
         oc, _ = grid_outcome(sc, 11)
         grid = float(dict(p.split("=") for p in oc.reason.split("; "))["grid"])
         assert oc.result.status.startswith("polished grid layout")
         assert oc.result.stress_ratio < grid - 1e-3
-        met.append(any("vertices met" in n for n in oc.result.notes))
+        met = any("vertices met" in n for n in oc.result.notes)
+        fam = layout_family(layout_search(sc, nodes=(11, 11)), sc)
+        assert met == (not oc.result.configuration.is_isomorphic(fam.configuration(fam.theta0, sc.box)))
         ev = evaluate(sc, Configuration.from_bands(sc.box, oc.result.configuration.bands))
         assert ev.stress_ratio_energy == pytest.approx(oc.result.stress_ratio, rel=1e-12)
         assert ev.stress_ratio == pytest.approx(ev.stress_ratio_energy, rel=1e-8)  # s_walls = 1 + e
         values.append(oc.result.stress_ratio)
-    assert sum(met) == 1  # the case this test is for: one of the two took the other path
     assert values[0] == pytest.approx(values[1], rel=1e-7)

@@ -280,7 +280,7 @@ class FamilySolver:
             f"the full NLP from a perturbed start gave {what}, not lower",))
 
     def _solve_from(self, scene: Scene, th0: np.ndarray, warm: OptimizationResult | None,
-                    red: Reduction | None = None) -> OptimizationResult:
+                    red: Reduction | None = None, hand_on: bool = True) -> OptimizationResult:
         fam = self.family
         box = scene.box
         th1 = np.asarray(th0, float) if red is None or not fam.n_params else red.expand(red.restrict(th0))
@@ -328,7 +328,23 @@ class FamilySolver:
                 notes.append(f"the start is not realizable and the NLP stopped after {UNREALIZABLE_START_RESTO} "
                              f"successive restoration iterations, at iteration {raw['iterations']} (the cap "
                              "for such starts)")
-        return self._finish(scene, nlp, raw, reference, mech, notes, red, start=(th1, ev))
+        res = self._finish(scene, nlp, raw, reference, mech, notes, red, start=(th1, ev))
+        if (hand_on and not ev.realizable and not res.success and res.check is not None and res.check.realizable
+                and res.topology_preserved):
+            # the capped pass ended where the evaluator finds the layout realizable (it is checked there
+            # when ``check_failed``): that point is a realizable start, solved again once with the full
+            # passes. Without it the cap decides whether a start converges, and where IPOPT's path is
+            # near the cap that changes with the machine's round-off (measured: lattice 3 x 2 from
+            # [0.2, 0.5, 0.3, 0.3] at tan(beta) = 0.9)
+            ended = f"the capped pass ended at a realizable layout (e = {res.check.dissipation:.12g})"
+            try:
+                again = self._solve_from(scene, res.theta, None, red, hand_on=False)
+            except (ConfigurationError, RuntimeError) as exc:
+                return replace(res, notes=res.notes + (f"{ended}; solving again from there failed ({exc})",))
+            if again.success:
+                return replace(again, notes=res.notes + (f"{ended}; solved again from there",) + again.notes)
+            return replace(res, notes=res.notes + (f"{ended}; solving again from there failed ({again.status})",))
+        return res
 
     def _start(self, scene: Scene, reference: Configuration, ev: Evaluation, theta: np.ndarray,
                red: Reduction | None) -> tuple[Mechanism, np.ndarray, list]:

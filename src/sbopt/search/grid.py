@@ -34,7 +34,7 @@ from sbopt.errors import InputError
 from sbopt.evaluate import evaluate
 from sbopt.nlp import FamilySolver, OptimizationResult
 from sbopt.scene import Scene
-from sbopt.search.run import SEARCH_OPTIONS, SEARCH_ROUNDS, Outcome
+from sbopt.search.run import Outcome
 from sbopt.search.screen import topology_verdict
 
 __all__ = ["DEFAULT_GRID", "MAX_GRID", "grid_outcome", "global_check", "check_grid"]
@@ -98,7 +98,11 @@ def grid_outcome(scene: Scene, nodes: int):
     info = f"lp={lp.stress_ratio:.12g}; grid={ev.stress_ratio:.12g}"
     best = _evaluated(fam, fam.theta0, cfg, ev, t0, f"the LP's mechanism on the {nodes} x {nodes} grid, unpolished")
     try:
-        res = FamilySolver(fam, options=SEARCH_OPTIONS, rounds=SEARCH_ROUNDS).solve(scene)
+        # the solver's own budget (3 passes of up to 1000 iterations), not the search's (2 of 400): one
+        # candidate of hundreds of free vertices, which the search's budget left short of convergence
+        # at tan(beta) = 0.7 on an 11 x 11 grid (measured: 452 iterations, not converged, 13.9 s; with
+        # this budget 751 iterations, converged to x-half-x's optimum, 5.0 s)
+        res = FamilySolver(fam).solve(scene)
         chk = res.check
         if (chk is not None and chk.realizable and res.configuration is not None
                 and chk.dissipation < best.dissipation):
