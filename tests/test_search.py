@@ -264,3 +264,26 @@ def test_the_solver_memory_budget_drops_solvers_and_changes_no_result(monkeypatc
     assert len(run.solvers()) == 1
     assert strip_times(lean.to_dict()) == strip_times(kept.to_dict())
     run.clear_solvers()
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_the_search_runs_with_single_threaded_blas_and_restores_the_users_threads(monkeypatch, workers):
+    """Inside the search (in this process or a worker) every BLAS library numpy and scipy load runs on one
+    thread, read back with threadpoolctl's own inspection (a second method: the libraries' reported thread
+    counts); afterwards the user's counts are those from before."""
+    import scipy.linalg  # noqa: F401 - scipy's BLAS loaded, as in a search
+    from threadpoolctl import threadpool_info
+
+    from sbopt.search import run
+
+    before = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+
+    def spy(family, scene, retries, seed, screen=True):
+        seen = sorted({i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"})
+        return run.Outcome(family.name, "not_admissible", f"blas threads {seen}")
+
+    monkeypatch.setattr(run, "_decide", spy)
+    fams = [path_family(("top",), "BL", "BR"), path_family(("right",), "BL", "TL")]
+    outs = run.solve_families(Scene.from_aspect(0.6, mu=0.2176), fams, workers=workers, progress=False)
+    assert [o.reason for o in outs] == ["blas threads [1]"] * 2
+    assert [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"] == before

@@ -37,6 +37,7 @@ from sbopt.nlp import OptimizationResult
 from sbopt.search.generate import generate_families
 from sbopt.search.identity import keys as result_keys
 from sbopt.search.identity import layout_of as _layout_of
+from sbopt.resources import on_single_threaded_blas
 from sbopt.search.run import DEFAULT_RETRIES, VERDICTS, Outcome, solve_families
 from sbopt.scene import Scene
 from sbopt.tolerances import DEFAULT, TINY
@@ -353,6 +354,7 @@ def _space_text(space: str, fams, families, max_cells, max_reflections, grid: in
     return text + ")"
 
 
+@on_single_threaded_blas  # as the families' search: also the grid candidate and the classes' checks
 def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: Iterable[Family] | None = None,
          rtol: float = RTOL, atol: float = ATOL, progress: bool = True, workers: int | None = 1,
          retries: int = DEFAULT_RETRIES, seed: int = 0, screen: bool = True, space: str = "paper",

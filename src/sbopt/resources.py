@@ -7,6 +7,16 @@ memory, overridden for a block by :func:`memory_limit` (the command line's
 ``--max-memory``). A refusal is a :class:`sbopt.errors.ResourceError` (exit 2) that
 names the estimate, the limit, and how to lower the request or raise the limit.
 
+Threads: the search (:func:`sbopt.ranking.rank`, :func:`sbopt.search.run.solve_families` and its
+workers) and every command of the command line run with the BLAS libraries that numpy and scipy load
+on one thread (:func:`single_threaded_blas`, through threadpoolctl); the previous limits are restored
+afterwards. The evaluator and the NLP builds make hundreds of thousands of small BLAS calls, where
+OpenBLAS's further threads only compete for the cores: measured on 2 cores (2026-12-18),
+``sbopt rank --aspect 0.6 --mu 0.2176 --max-cells 8 --max-reflections 6 --workers 2`` took 83.3 s
+wall and 163 s CPU with OpenBLAS's default 2 threads per process, 47.3 s and 91 s with
+``OPENBLAS_NUM_THREADS=1``, the same verdicts and optima (e to round-off: another thread count
+sums in another order).
+
 Examples
 --------
 >>> parse_memory("1.5G") == int(1.5 * 2**30), parse_memory("500M") == 500 * 2**20
@@ -22,12 +32,14 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+import functools
 import os
 import re
 
 from sbopt.errors import InputError, ResourceError
 
-__all__ = ["parse_memory", "default_limit", "current_limit", "memory_limit", "check_memory", "format_bytes"]
+__all__ = ["parse_memory", "default_limit", "current_limit", "memory_limit", "check_memory", "format_bytes",
+           "single_threaded_blas", "on_single_threaded_blas"]
 
 _LIMIT: contextvars.ContextVar[int | None] = contextvars.ContextVar("sbopt_memory_limit", default=None)
 _UNITS = {"": 1, "B": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
@@ -80,3 +92,24 @@ def check_memory(estimate: float, what: str, how_to_lower: str) -> None:
     if estimate > limit:
         raise ResourceError(f"{what}: needs about {format_bytes(estimate)}, more than the memory limit of "
                             f"{format_bytes(limit)}; {how_to_lower}, or raise the limit with --max-memory")
+
+
+def single_threaded_blas():
+    """A context in which the BLAS libraries loaded in this process (numpy's and scipy's OpenBLAS or MKL)
+    use one thread; the previous limits are restored on exit (module docstring). numpy and scipy.linalg
+    are imported first: threadpoolctl limits the libraries loaded when it is called, and scipy's BLAS is
+    loaded only with scipy.linalg (the search imports it where it first needs it)."""
+    import numpy  # noqa: F401
+    import scipy.linalg  # noqa: F401
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
+def on_single_threaded_blas(fn):
+    """``fn`` run inside :func:`single_threaded_blas` (a decorator; the signature and docstring are kept)."""
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with single_threaded_blas():
+            return fn(*args, **kwargs)
+    return wrapper

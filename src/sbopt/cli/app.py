@@ -26,6 +26,7 @@ from sbopt.cli import catalogue, dem, detect, evaluate, fit, layout, optimize, p
 from sbopt.cli.output import emit, render
 from sbopt.cli.summary import SUMMARIES, add_summary_arg
 from sbopt.errors import InputError, NumericalError
+from sbopt.resources import single_threaded_blas
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
@@ -131,7 +132,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             try:
-                code, out, err = _run(argv, handler)
+                with single_threaded_blas():  # every command: many small BLAS calls (sbopt.resources)
+                    code, out, err = _run(argv, handler)
             except SystemExit as exc:  # --help, --version: argparse printed them
                 return exc.code if isinstance(exc.code, int) else 0
             for w in caught:

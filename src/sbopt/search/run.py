@@ -29,6 +29,9 @@ Parallel runs (``workers > 1``) use a process pool; each task rebuilds its famil
 data form (:mod:`sbopt.families.spec`) and each worker keeps its compiled NLPs for the tasks it
 gets. Outcomes come back in the order of the families, and every number in them is the same for
 every number of workers (only timings differ).
+
+The search runs with the BLAS libraries of numpy and scipy on one thread, in this process and in
+every worker (:func:`sbopt.resources.single_threaded_blas`, where the measurement is).
 """
 
 from __future__ import annotations
@@ -52,6 +55,7 @@ from sbopt.evaluate import evaluate
 from sbopt.families.base import Family
 from sbopt.families.spec import family_from_spec, family_spec
 from sbopt.nlp import FamilySolver, OptimizationResult, cache
+from sbopt.resources import single_threaded_blas
 from sbopt.scene import Scene
 from sbopt.search.identity import keys as result_keys
 from sbopt.search.screen import steepness_verdict, topology_verdict
@@ -142,6 +146,11 @@ def _solver(family: Family) -> FamilySolver:
         while len(_SOLVERS) > 1:
             del _SOLVERS[next(iter(_SOLVERS))]
     return solver
+
+
+def _worker_init() -> None:
+    """A search worker's BLAS runs on one thread for the worker's life (the pool's own process)."""
+    single_threaded_blas()
 
 
 def resident_bytes() -> int:
@@ -320,12 +329,14 @@ def solve_families(scene: Scene, families: Sequence[Family], workers: int | None
             specs.append((i, None))
     remote = [(i, s) for i, s in specs if s is not None] if workers > 1 and len(specs) > 1 else []
     local = [i for i, s in specs if s is None] if remote else [i for i, _ in specs]
+    blas = single_threaded_blas()
     try:
         if remote:
             import multiprocessing as mp
 
             ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
-            with ProcessPoolExecutor(max_workers=min(workers, len(remote)), mp_context=ctx) as pool:
+            with ProcessPoolExecutor(max_workers=min(workers, len(remote)), mp_context=ctx,
+                                     initializer=_worker_init) as pool:
                 tasks = [(s, scene.to_dict(), retries, seed, screen, keys[i]) for i, s in remote]
                 for (i, _), oc in zip(remote, pool.map(_task, tasks, chunksize=1)):
                     out[i] = oc
@@ -336,6 +347,7 @@ def solve_families(scene: Scene, families: Sequence[Family], workers: int | None
             if bar is not None:
                 bar.update()
     finally:
+        blas.restore_original_limits()
         if bar is not None:
             bar.close()
     n_cached = sum(1 for oc in out if oc is not None and oc.cached)
