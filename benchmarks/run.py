@@ -464,9 +464,28 @@ def main(argv=None):
     import casadi
     import scipy
 
-    machine = (f"{platform.machine()}, {os.cpu_count()} logical cores, {platform.python_implementation()} "
-               f"{platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}, "
-               f"casadi {casadi.__version__}")
+    machine = (f"{platform.machine()} ({_cpu_model()}), {os.cpu_count()} logical cores, "
+               f"{platform.python_implementation()} {platform.python_version()}, numpy {np.__version__}, "
+               f"scipy {scipy.__version__}, casadi {casadi.__version__}; BLAS on one thread in every row "
+               "(sbopt.resources.single_threaded_blas, as in the search)")
+    from sbopt.resources import single_threaded_blas
+
+    with single_threaded_blas():  # the NLP and SLSQP rows as the search and the command line run them
+        return _measure(a, runs, started, load_before, t_all, machine)
+
+
+def _cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
+def _measure(a, runs, started, load_before, t_all, machine) -> int:
     rows = closed_forms(runs)
     rows += nlp_vs_slsqp(runs, (1e-6, 1e-8, 1e-10) if a.quick else (1e-6, 1e-8, 1e-10, 1e-12))
     rows += layout_rows((9, 17) if a.quick else (9, 17, 25, 41), full_max=17 if a.quick else 25, runs=runs)
