@@ -122,3 +122,35 @@ def test_process_pool_and_dask_give_the_serial_answer():
     for other in (pool, dask):
         for a, b in zip(serial.rankings, other.rankings):
             assert [c.dissipation for c in a.configurations] == [c.dissipation for c in b.configurations]
+
+
+def test_the_order_within_a_class_does_not_follow_round_off(monkeypatch):
+    """Invariance: entries whose e are equal to the class tolerance are listed by family name, whatever
+    their last digits. The search's e are nudged by a few ulps in the reverse order of the names (as
+    another machine or BLAS thread count can leave them); the ranking's order must be the one without
+    the nudge, and in each class by name."""
+    import dataclasses
+
+    from sbopt import ranking as rk
+
+    a = theory.alpha_mc(MU)
+    sc = Scene.from_aspect(math.tan(a) / 2, mu=MU)   # degenerate: the 2x1 and 4x2 lattices and more tie
+    real = rk.solve_families
+
+    def nudged(scene, fams, **kw):
+        outs = real(scene, fams, **kw)
+        names = sorted((o.family for o in outs if o.verdict == "solved"), reverse=True)
+        up = {n: 1.0 + 4e-16 * k for k, n in enumerate(names)}   # the last name lowest
+        return [dataclasses.replace(o, result=dataclasses.replace(
+                    o.result, dissipation=o.result.dissipation * up[o.family])) if o.verdict == "solved" else o
+                for o in outs]
+
+    plain = rank(sc, max_cells=4, max_reflections=1, progress=False)
+    monkeypatch.setattr(rk, "solve_families", nudged)
+    shifted = rank(sc, max_cells=4, max_reflections=1, progress=False)
+    assert [c.family for c in shifted.configurations] == [c.family for c in plain.configurations]
+    assert [c.aliases for c in shifted.configurations] == [c.aliases for c in plain.configurations]
+    for cls in plain.classes:
+        names = [plain.configurations[i].family for i in cls.members]
+        assert names == sorted(names)
+    assert len(plain.classes[0].members) > 1   # the case this test is for: a class of several entries

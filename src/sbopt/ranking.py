@@ -2,7 +2,8 @@
 
 Classes: results are sorted by ``e``; a result joins the current class when its ``e`` is
 within ``atol + rtol * |e_first|`` of the class's first (lowest) member, so that a class
-never drifts. Defaults ``rtol = 1e-7``, ``atol = 1e-10``: the NLP reaches ``e`` to about
+never drifts. Within a class the entries are ordered by family name (and each entry's aliases too):
+their ``e`` are equal to the tolerance, and an order by round-off would change with the machine. Defaults ``rtol = 1e-7``, ``atol = 1e-10``: the NLP reaches ``e`` to about
 1e-10 and distinct patterns of the paper differ by far more (documented in
 ``docs/ranking.md``). Only realizable results are ranked; every other family is accounted for
 in ``Ranking.outcomes`` with its verdict and reason (:mod:`sbopt.search.run`).
@@ -241,10 +242,11 @@ _KIND_ORDER = {"diagonal": 0, "x": 0, "lattice": 0, "path": 0, "mirrored": 0, "b
 def _simpler(a, b) -> bool:
     """Is entry ``a`` (family, result) to be shown instead of ``b`` when both stand for one layout or
     mechanism: fewer segments, then the family of the smaller space (the X before a grid layout that
-    reproduces it)."""
+    reproduces it), then the family name (the diagonal before ``path BL-TR``, whichever came out lower in
+    the last digits)."""
     def rank_of(fr):
         cfg = _layout_of(fr[1])[0]
-        return (len(cfg.segments) if cfg is not None else 0, _KIND_ORDER.get(fr[0].kind, 2))
+        return (len(cfg.segments) if cfg is not None else 0, _KIND_ORDER.get(fr[0].kind, 2), fr[0].name)
     return rank_of(a) < rank_of(b)
 
 
@@ -410,6 +412,12 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
     outcomes = tuple(dict(o.to_dict(), verdict=verdict[o.family]) for o in outs)
     base_e = {fam.name: res.dissipation for fam, res in solved}
     groups = group_classes([r.dissipation for _, r in solved], rtol, atol)
+    # within a class (equal e to the tolerance) the entries by family name, and each alias list by name:
+    # the order of values equal to round-off would otherwise depend on the machine and the BLAS threads
+    order = [i for g in groups for i in sorted(g, key=lambda i: solved[i][0].name)]
+    solved, aliases = [solved[i] for i in order], [sorted(aliases[i]) for i in order]
+    starts = np.cumsum([0] + [len(g) for g in groups])
+    groups = [list(range(int(a), int(b))) for a, b in zip(starts[:-1], starts[1:])]
     class_of = {i: c for c, g in enumerate(groups) for i in g}
     flat = {i: _flat_cached(solved[i][0], solved[i][1], scene, rtol, atol)
             for i in (groups[0] if groups else []) if solved[i][0].kind != "layout-lp"}
