@@ -67,6 +67,23 @@ def test_lattice_with_angle_fixed_by_box_finds_uniform_cells():
     assert res.dissipation == pytest.approx(theory.diagonal_dissipation(math.atan(1.5 * 0.9), 0.3), rel=1e-9)
 
 
+def test_a_capped_pass_ending_at_a_realizable_layout_is_solved_again_from_there(monkeypatch):
+    """The start [0.2, 0.5, 0.3, 0.3] of lattice 3x2 is not realizable (zero forces to start from); with a cap
+    of 80 iterations its pass stops short (measured: at e = 0.8079 where the optimum has 0.8064, and from
+    a realizable start the solve takes 347 iterations), at a realizable layout of the same topology: the
+    solver solves again from there. Independent source: the closed form at the cells' angle
+    atan((q/r) tan beta) and the uniform widths (conventions); the work of both solves is counted."""
+    import sbopt.nlp.method as M
+
+    monkeypatch.setattr(M, "UNREALIZABLE_START_ITER", 80)
+    sc = Scene.from_aspect(0.9, mu=0.3)
+    res = FamilySolver(lattice(3, 2)).solve(sc, theta0=[0.2, 0.5, 0.3, 0.3])
+    assert any("the capped pass ended at a realizable layout" in n and "solved again" in n for n in res.notes)
+    assert res.success and res.iterations > 80
+    assert res.value("theta")[:3] == pytest.approx([1 / 3, 1 / 3, 1 / 2], abs=1e-7)
+    assert res.dissipation == pytest.approx(theory.diagonal_dissipation(math.atan(1.5 * 0.9), 0.3), rel=1e-9)
+
+
 def test_zigzag_finds_equal_spacing_and_beats_brute_force():
     # corner-to-corner zigzag BL -> top -> bottom -> TR with free reflection points:
     # second method: a brute-force scan of the evaluator over the admissible points

@@ -270,20 +270,75 @@ def test_the_solver_memory_budget_drops_solvers_and_changes_no_result(monkeypatc
 def test_the_search_runs_with_single_threaded_blas_and_restores_the_users_threads(monkeypatch, workers):
     """Inside the search (in this process or a worker) every BLAS library numpy and scipy load runs on one
     thread, read back with threadpoolctl's own inspection (a second method: the libraries' reported thread
-    counts); afterwards the user's counts are those from before."""
+    counts); afterwards the user's setting, 2 threads here, is back."""
     import scipy.linalg  # noqa: F401 - scipy's BLAS loaded, as in a search
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    from sbopt.search import run
+
+    def counts():
+        return sorted({i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"})
+
+    def spy(family, scene, retries, seed, screen=True):
+        return run.Outcome(family.name, "not_admissible", f"blas threads {counts()}")
+
+    monkeypatch.setattr(run, "_decide", spy)
+    fams = [path_family(("top",), "BL", "BR"), path_family(("right",), "BL", "TL")]
+    with threadpool_limits(limits=2, user_api="blas"):   # the user's own setting
+        outs = run.solve_families(Scene.from_aspect(0.6, mu=0.2176), fams, workers=workers, progress=False)
+        assert counts() == [2]
+    assert [o.reason for o in outs] == ["blas threads [1]"] * 2
+
+
+def _blas_counts(info=None) -> list:
+    from threadpoolctl import threadpool_info
+
+    import scipy.linalg  # noqa: F401
+
+    return sorted({i["num_threads"] for i in (threadpool_info() if info is None else info) if i["user_api"] == "blas"})
+
+
+def test_a_search_worker_started_afresh_limits_its_own_blas():
+    """A worker process that does not inherit the parent's limit (the spawn start method) sets it itself:
+    the pool's initializer, read back in the worker with threadpoolctl."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
     from threadpoolctl import threadpool_info
 
     from sbopt.search import run
 
-    before = [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"]
+    with ProcessPoolExecutor(1, mp_context=mp.get_context("spawn"), initializer=run._worker_init) as pool:
+        assert _blas_counts(pool.submit(threadpool_info).result()) == [1]
 
-    def spy(family, scene, retries, seed, screen=True):
-        seen = sorted({i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"})
-        return run.Outcome(family.name, "not_admissible", f"blas threads {seen}")
 
-    monkeypatch.setattr(run, "_decide", spy)
-    fams = [path_family(("top",), "BL", "BR"), path_family(("right",), "BL", "TL")]
-    outs = run.solve_families(Scene.from_aspect(0.6, mu=0.2176), fams, workers=workers, progress=False)
-    assert [o.reason for o in outs] == ["blas threads [1]"] * 2
-    assert [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"] == before
+def test_overlapping_limits_in_threads_restore_the_users_setting():
+    """Two threads whose limits overlap (A enters, B enters, A leaves, B leaves) leave the process with the
+    setting from before, not with the one B saw when it entered."""
+    import threading
+
+    from threadpoolctl import threadpool_limits
+
+    from sbopt.resources import single_threaded_blas
+
+    a_in, b_in, a_out = threading.Event(), threading.Event(), threading.Event()
+
+    def a():
+        with single_threaded_blas():
+            a_in.set()
+            b_in.wait(5)
+        a_out.set()
+
+    def b():
+        a_in.wait(5)
+        with single_threaded_blas():
+            b_in.set()
+            a_out.wait(5)
+
+    with threadpool_limits(limits=2, user_api="blas"):
+        ts = [threading.Thread(target=a), threading.Thread(target=b)]
+        for t in ts:
+            t.start()
+        for t in ts:
+            t.join(10)
+        assert _blas_counts() == [2]

@@ -35,10 +35,10 @@ import numpy as np
 from sbopt.families import Family, lattice
 from sbopt.families.spec import family_spec
 from sbopt.nlp import OptimizationResult
+from sbopt.resources import on_single_threaded_blas
 from sbopt.search.generate import generate_families
 from sbopt.search.identity import keys as result_keys
 from sbopt.search.identity import layout_of as _layout_of
-from sbopt.resources import on_single_threaded_blas
 from sbopt.search.run import DEFAULT_RETRIES, VERDICTS, Outcome, solve_families
 from sbopt.scene import Scene
 from sbopt.tolerances import DEFAULT, TINY
@@ -311,7 +311,9 @@ def _fold_grid(solved, aliases, rtol: float, atol: float):
             keep_aliases.append(list(al))
     for fr, al in grid:
         e = fr[1].dissipation
-        j = next((j for j, (_, res) in enumerate(keep) if abs(res.dissipation - e) <= atol + rtol * abs(e)), None)
+        # of the families within the tolerance the first by name (not by e, which ties to round-off)
+        near = [j for j, (_, res) in enumerate(keep) if abs(res.dissipation - e) <= atol + rtol * abs(e)]
+        j = min(near, key=lambda j: keep[j][0].name) if near else None
         if j is None:
             keep.append(fr)
             keep_aliases.append(list(al))

@@ -13,9 +13,11 @@ on one thread (:func:`single_threaded_blas`, through threadpoolctl); the previou
 afterwards. The evaluator and the NLP builds make hundreds of thousands of small BLAS calls, where
 OpenBLAS's further threads only compete for the cores: measured on 2 cores (2026-12-18),
 ``sbopt rank --aspect 0.6 --mu 0.2176 --max-cells 8 --max-reflections 6 --workers 2`` took 83.3 s
-wall and 163 s CPU with OpenBLAS's default 2 threads per process, 47.3 s and 91 s with
-``OPENBLAS_NUM_THREADS=1``, the same verdicts and optima (e to round-off: another thread count
-sums in another order).
+wall and 163 s CPU with OpenBLAS's default 2 threads per process, 47.1 s and 91 s with this limit
+(47.3 s with ``OPENBLAS_NUM_THREADS=1`` set by hand), the same verdicts and optima (e to round-off:
+another thread count sums in another order). CasADi ships an OpenBLAS of its own for IPOPT's linear
+solver, which threadpoolctl does not detect; it keeps its threads (limiting it through ctypes made a
+lattice 7x8 solve no faster: 1.27 s against 1.08 s).
 
 Examples
 --------
@@ -35,11 +37,12 @@ import contextvars
 import functools
 import os
 import re
+import threading
 
 from sbopt.errors import InputError, ResourceError
 
 __all__ = ["parse_memory", "default_limit", "current_limit", "memory_limit", "check_memory", "format_bytes",
-           "single_threaded_blas", "on_single_threaded_blas"]
+           "single_threaded_blas", "on_single_threaded_blas", "limit_blas_for_process"]
 
 _LIMIT: contextvars.ContextVar[int | None] = contextvars.ContextVar("sbopt_memory_limit", default=None)
 _UNITS = {"": 1, "B": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
@@ -94,11 +97,38 @@ def check_memory(estimate: float, what: str, how_to_lower: str) -> None:
                             f"{format_bytes(limit)}; {how_to_lower}, or raise the limit with --max-memory")
 
 
+_BLAS = {"lock": threading.Lock(), "depth": 0, "limiter": None}
+
+
+@contextlib.contextmanager
 def single_threaded_blas():
-    """A context in which the BLAS libraries loaded in this process (numpy's and scipy's OpenBLAS or MKL)
-    use one thread; the previous limits are restored on exit (module docstring). numpy and scipy.linalg
-    are imported first: threadpoolctl limits the libraries loaded when it is called, and scipy's BLAS is
-    loaded only with scipy.linalg (the search imports it where it first needs it)."""
+    """A context in which the BLAS libraries that numpy and scipy load (OpenBLAS or MKL) use one thread;
+    the limits from before are restored when the outermost such context of the process exits (a lock and
+    a depth count: contexts that overlap in threads do not restore each other's limit). numpy and
+    scipy.linalg are imported first: threadpoolctl limits the libraries loaded when it is called, and
+    scipy's BLAS is loaded only with scipy.linalg. The OpenBLAS inside CasADi's IPOPT is one threadpoolctl
+    does not see; it is left as it is (module docstring)."""
+    with _BLAS["lock"]:
+        if _BLAS["depth"] == 0:
+            _BLAS["limiter"] = _limit_blas()
+        _BLAS["depth"] += 1
+    try:
+        yield
+    finally:
+        with _BLAS["lock"]:
+            _BLAS["depth"] -= 1
+            if _BLAS["depth"] == 0 and _BLAS["limiter"] is not None:
+                _BLAS["limiter"].restore_original_limits()
+                _BLAS["limiter"] = None
+
+
+def limit_blas_for_process() -> None:
+    """One BLAS thread for the rest of this process's life: for a process of sbopt's own (a search
+    worker), never for the user's."""
+    _limit_blas()
+
+
+def _limit_blas():
     import numpy  # noqa: F401
     import scipy.linalg  # noqa: F401
     from threadpoolctl import threadpool_limits

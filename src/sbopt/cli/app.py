@@ -26,7 +26,6 @@ from sbopt.cli import catalogue, dem, detect, evaluate, fit, layout, optimize, p
 from sbopt.cli.output import emit, render
 from sbopt.cli.summary import SUMMARIES, add_summary_arg
 from sbopt.errors import InputError, NumericalError
-from sbopt.resources import single_threaded_blas
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
@@ -88,13 +87,14 @@ def _one_line(text: str) -> str:
 
 def _run(argv, handler: "_Capture") -> tuple[int, str | None, str | None]:
     """``(code, stdout text, stderr line)`` of one command; raises only SystemExit(0) of --help."""
-    from sbopt.resources import memory_limit
+    from sbopt.resources import memory_limit, single_threaded_blas
 
     try:
         args = build_parser().parse_args(argv)
         handler.verbose = args.verbose
         handler.setLevel(logging.DEBUG if args.verbose > 1 else logging.INFO)
-        with memory_limit(args.max_memory):
+        # every command on one BLAS thread: many small BLAS calls (sbopt.resources)
+        with memory_limit(args.max_memory), single_threaded_blas():
             result = args.func(args)
             if isinstance(result, dict) and "_text" in result:  # a command's own table (sbopt compare --summary)
                 summary = result["_text"]
@@ -132,8 +132,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             try:
-                with single_threaded_blas():  # every command: many small BLAS calls (sbopt.resources)
-                    code, out, err = _run(argv, handler)
+                code, out, err = _run(argv, handler)
             except SystemExit as exc:  # --help, --version: argparse printed them
                 return exc.code if isinstance(exc.code, int) else 0
             for w in caught:

@@ -146,13 +146,19 @@ class FamilySolver:
     def solve_reduced(self, scene: Scene, theta0, reduction: Reduction | None) -> OptimizationResult:
         """One solve from ``theta0`` on the parameters that ``reduction`` leaves free (None: all), without
         the symmetry-breaking check; :meth:`solve` is this plus the check and the multistart."""
-        return self._solve_from(scene, np.asarray(theta0, float), None, reduction)
+        try:
+            return self._solve_from(scene, np.asarray(theta0, float), None, reduction)
+        finally:
+            self._full = None  # as in solve: the expressions serve one call
 
     def breaking_check(self, scene: Scene, result: OptimizationResult, reduction: Reduction,
                        seed: int = 0) -> OptimizationResult:
         """The symmetry-breaking check of a result on the fixed points of ``reduction`` (class docstring):
         the full NLP from the result pushed off those points in a direction drawn with ``seed``."""
-        return self._breaking_check(scene, result, reduction, np.random.default_rng(seed))
+        try:
+            return self._breaking_check(scene, result, reduction, np.random.default_rng(seed))
+        finally:
+            self._full = None
 
     @property
     def n_compiled(self) -> int:
@@ -341,9 +347,11 @@ class FamilySolver:
                 again = self._solve_from(scene, res.theta, None, red, hand_on=False)
             except (ConfigurationError, RuntimeError) as exc:
                 return replace(res, notes=res.notes + (f"{ended}; solving again from there failed ({exc})",))
-            if again.success:
-                return replace(again, notes=res.notes + (f"{ended}; solved again from there",) + again.notes)
-            return replace(res, notes=res.notes + (f"{ended}; solving again from there failed ({again.status})",))
+            if again.success:  # the work of both solves is reported
+                return replace(again, iterations=res.iterations + again.iterations, time_s=res.time_s + again.time_s,
+                               notes=res.notes + (f"{ended}; solved again from there",) + again.notes)
+            return replace(res, notes=res.notes + (f"{ended}; solving again from there failed ({again.status}: "
+                                                   + "; ".join(again.notes) + ")",))
         return res
 
     def _start(self, scene: Scene, reference: Configuration, ev: Evaluation, theta: np.ndarray,

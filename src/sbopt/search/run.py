@@ -55,7 +55,7 @@ from sbopt.evaluate import evaluate
 from sbopt.families.base import Family
 from sbopt.families.spec import family_from_spec, family_spec
 from sbopt.nlp import FamilySolver, OptimizationResult, cache
-from sbopt.resources import single_threaded_blas
+from sbopt.resources import limit_blas_for_process, on_single_threaded_blas
 from sbopt.scene import Scene
 from sbopt.search.identity import keys as result_keys
 from sbopt.search.screen import steepness_verdict, topology_verdict
@@ -150,7 +150,7 @@ def _solver(family: Family) -> FamilySolver:
 
 def _worker_init() -> None:
     """A search worker's BLAS runs on one thread for the worker's life (the pool's own process)."""
-    single_threaded_blas()
+    limit_blas_for_process()
 
 
 def resident_bytes() -> int:
@@ -298,6 +298,7 @@ def _task(args) -> Outcome:
     return _solve_and_keep(family_from_spec(spec), Scene.from_dict(scene_dict), retries, seed, screen, key)
 
 
+@on_single_threaded_blas
 def solve_families(scene: Scene, families: Sequence[Family], workers: int | None = None, progress: bool = True,
                    retries: int = DEFAULT_RETRIES, seed: int = 0, screen: bool = True) -> list[Outcome]:
     """The outcome of every family in ``scene``, in the order of ``families`` (module docstring).
@@ -329,7 +330,6 @@ def solve_families(scene: Scene, families: Sequence[Family], workers: int | None
             specs.append((i, None))
     remote = [(i, s) for i, s in specs if s is not None] if workers > 1 and len(specs) > 1 else []
     local = [i for i, s in specs if s is None] if remote else [i for i, _ in specs]
-    blas = single_threaded_blas()
     try:
         if remote:
             import multiprocessing as mp
@@ -347,7 +347,6 @@ def solve_families(scene: Scene, families: Sequence[Family], workers: int | None
             if bar is not None:
                 bar.update()
     finally:
-        blas.restore_original_limits()
         if bar is not None:
             bar.close()
     n_cached = sum(1 for oc in out if oc is not None and oc.cached)
