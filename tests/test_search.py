@@ -270,7 +270,7 @@ def test_the_solver_memory_budget_drops_solvers_and_changes_no_result(monkeypatc
 def test_the_search_runs_with_single_threaded_blas_and_restores_the_users_threads(monkeypatch, workers):
     """Inside the search (in this process or a worker) every BLAS library numpy and scipy load runs on one
     thread, read back with threadpoolctl's own inspection (a second method: the libraries' reported thread
-    counts); afterwards the user's setting, 2 threads here, is back."""
+    counts); afterwards the user's setting (2 threads where the library allows it) is back."""
     import scipy.linalg  # noqa: F401 - scipy's BLAS loaded, as in a search
     from threadpoolctl import threadpool_info, threadpool_limits
 
@@ -285,9 +285,16 @@ def test_the_search_runs_with_single_threaded_blas_and_restores_the_users_thread
     monkeypatch.setattr(run, "_decide", spy)
     fams = [path_family(("top",), "BL", "BR"), path_family(("right",), "BL", "TL")]
     with threadpool_limits(limits=2, user_api="blas"):   # the user's own setting
+        user = _blas_by_library()   # what it gives (a library loaded with one thread keeps one)
         outs = run.solve_families(Scene.from_aspect(0.6, mu=0.2176), fams, workers=workers, progress=False)
-        assert counts() == [2]
+        assert _blas_by_library() == user
     assert [o.reason for o in outs] == ["blas threads [1]"] * 2
+
+
+def _blas_by_library() -> dict:
+    from threadpoolctl import threadpool_info
+
+    return {i["filepath"]: i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"}
 
 
 def _blas_counts(info=None) -> list:
@@ -336,9 +343,10 @@ def test_overlapping_limits_in_threads_restore_the_users_setting():
             a_out.wait(5)
 
     with threadpool_limits(limits=2, user_api="blas"):
+        user = _blas_by_library()
         ts = [threading.Thread(target=a), threading.Thread(target=b)]
         for t in ts:
             t.start()
         for t in ts:
             t.join(10)
-        assert _blas_counts() == [2]
+        assert _blas_by_library() == user
