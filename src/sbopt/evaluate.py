@@ -38,7 +38,7 @@ from sbopt.statics import is_determinate, least_norm_forces, realize, statics_sy
 from sbopt.statics import least_violation as least_violation_lp
 from sbopt.tolerances import DEFAULT, Tolerances
 
-__all__ = ["Evaluation", "evaluate", "slip_signs", "CERTIFICATES"]
+__all__ = ["Evaluation", "evaluate", "slip_signs", "CERTIFICATES", "RAY_WARMUP"]
 
 log = logging.getLogger("sbopt")
 
@@ -47,6 +47,14 @@ log = logging.getLogger("sbopt")
 #: friction directions, and one obstruction often rules out many of them: measured on an 8x8 / 6 mirror
 #: pair's 1649 unrealizable faces, 4 certificates decided 1187 without an LP. 0 solves every LP.
 CERTIFICATES = 4
+
+#: HiGHS is asked for an infeasible face's certificate while the kept ones have decided at least as many
+#: faces as were asked for, or for the first RAY_WARMUP (the verdicts are the same either way: a
+#: certificate only spares an LP). A certificate costs a solve and more on a large LP, and pays only where
+#: one obstruction rules out many faces: measured, the 9x9 lattice's 511 faces (324 segments) asked 423
+#: certificates at 3.3 ms each, 1.4 s of a 3.3 s evaluation, to spare 86 LPs of 0.5 ms; the mirror pair
+#: above needed 462 for its 1187.
+RAY_WARMUP = 8
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
@@ -186,6 +194,7 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
     best: tuple | None = None
     unrealized = []
     certs: deque = deque(maxlen=CERTIFICATES)  # maxlen 0 keeps none
+    rays = proved = 0  # certificates asked of HiGHS, and faces the kept ones decided (RAY_WARMUP)
     for i in range(len(fs)):
         # a face's signs are those of its margin point; the velocities reported are its central point,
         # computed below for the one face reported
@@ -195,12 +204,16 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
         system, layout = statics_system(topo, config.normals, config.tangents, config.contact_lengths,
                                         seg_s, con_s, scene.mu, scene.wall_friction, scene.sigma_xx, frictional)
         # the rank of the balance and the least violation matter only for the mechanism reported
-        sol = realize(system, layout, fscale, tol.balance, determinacy=False, violation=False, certificates=certs)
+        sol = realize(system, layout, fscale, tol.balance, determinacy=False, violation=False, certificates=certs,
+                      ray=bool(CERTIFICATES) and (rays < RAY_WARMUP or proved >= rays))
         if sol.certificate is not None:
             for k, old in enumerate(certs):  # most recently useful first
                 if old is sol.certificate:
                     del certs[k]
+                    proved += 1
                     break
+            else:
+                rays += 1
             certs.appendleft(sol.certificate)
         if sol.realizable:
             if best is None or sol.objective < best[0].objective - tol.roundoff * fscale:

@@ -249,7 +249,7 @@ TIGHT_FEASIBILITY = 1e-10
 CLARABEL_TOL = 1e-12
 
 
-def _highs(lp: LP, tight: bool = False) -> LPResult:
+def _highs(lp: LP, tight: bool = False, ray: bool = True) -> LPResult:
     import highspy as hp
 
     _silence_banner()
@@ -261,7 +261,7 @@ def _highs(lp: LP, tight: bool = False) -> LPResult:
     feas = TIGHT_FEASIBILITY if tight else 1e-7  # 1e-7: HiGHS's default (the instance is reused)
     h.setOptionValue("primal_feasibility_tolerance", feas)
     h.setOptionValue("dual_feasibility_tolerance", feas)
-    return _highs_run(h, hp, _highs_lp(hp, lp), lp)
+    return _highs_run(h, hp, _highs_lp(hp, lp), lp, ray)
 
 
 def _highs_lp(hp, lp: LP):
@@ -290,9 +290,9 @@ def _highs_lp(hp, lp: LP):
     return model
 
 
-def _highs_run(h, hp, model, lp: LP) -> LPResult:
+def _highs_run(h, hp, model, lp: LP, ray: bool = True) -> LPResult:
     """Pass ``model`` (a ``HighsLp`` or ``HighsModel``) to ``h``, run it, and read the verdict; the
-    objective reported is ``lp.c x``."""
+    objective reported is ``lp.c x``; an infeasible LP's Farkas certificate when ``ray``."""
     if h.passModel(model) == hp.HighsStatus.kError:
         return LPResult("error", backend="highs", message="HiGHS refused the model")
     try:
@@ -304,7 +304,7 @@ def _highs_run(h, hp, model, lp: LP) -> LPResult:
         x = np.array(h.getSolution().col_value, float)
         return LPResult("optimal", x, float(np.dot(lp.c, x)), "highs")
     if st == hp.HighsModelStatus.kInfeasible:
-        return LPResult("infeasible", backend="highs", ray=_dual_ray(h, lp))
+        return LPResult("infeasible", backend="highs", ray=_dual_ray(h, lp) if ray else None)
     if st == hp.HighsModelStatus.kUnbounded:
         return LPResult("unbounded", backend="highs")
     return LPResult("error", backend="highs", message=f"HiGHS ended with {h.modelStatusToString(st)}")
@@ -349,7 +349,7 @@ def _clarabel(lp: LP) -> LPResult:
 
 _SOLVE = {"highs": _highs, "clarabel": _clarabel}
 #: A backend's second try before the next backend is asked (HiGHS: tight tolerances, presolve on).
-_RETRY = {"highs": lambda lp: _highs(lp, tight=True)}
+_RETRY = {"highs": lambda lp, ray=True: _highs(lp, tight=True, ray=ray)}
 
 
 def _bound_scale(lp: LP) -> float:
@@ -358,12 +358,14 @@ def _bound_scale(lp: LP) -> float:
     return max([1.0] + [float(f.max()) for f in finite if f.size])
 
 
-def solve(lp: LP, backends: tuple[str, ...] = DEFAULT_BACKENDS, feas_tol: float = TOLERANCES.lp_feasibility) -> LPResult:
+def solve(lp: LP, backends: tuple[str, ...] = DEFAULT_BACKENDS, feas_tol: float = TOLERANCES.lp_feasibility,
+          ray: bool = True) -> LPResult:
     """Solve ``lp`` with the first backend that gives a usable answer (see the module docstring).
 
     An ``"optimal"`` answer is accepted only if its point satisfies the LP to ``feas_tol`` (or the
     backend's own accuracy, :attr:`Backend.feas_tol`, if larger) times ``max(1, |bounds|)``; an infeasible or unbounded verdict is accepted as it is. Unknown backend
-    names raise ``ValueError``.
+    names raise ``ValueError``. ``ray``: an infeasible answer carries HiGHS's Farkas certificate (``ray``,
+    checked by :func:`proves_infeasible`); False skips it, which on a large LP costs more than the solve.
     """
     for b in backends:
         if b not in _SOLVE:
@@ -373,7 +375,7 @@ def solve(lp: LP, backends: tuple[str, ...] = DEFAULT_BACKENDS, feas_tol: float 
     for b in backends:
         tries = [_SOLVE[b]] + ([_RETRY[b]] if b in _RETRY and _SOLVE[b] is _highs else [])
         for attempt in tries:  # HiGHS: a second try with tight tolerances and presolve before the next backend
-            res = attempt(lp)
+            res = attempt(lp, ray=ray) if b == "highs" else attempt(lp)
             if res.status == "optimal" and lp.violation(res.x) > max(feas_tol, BACKENDS[b].feas_tol) * scale:
                 messages.append(f"{b}: optimal point violates the LP by {lp.violation(res.x):.2e}")
                 continue

@@ -183,7 +183,7 @@ def is_determinate(system: LinearSystem, layout: ForceLayout) -> bool:
 
 def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: float = DEFAULT.balance,
             determinacy: bool = True, violation: bool = True,
-            certificates: Iterable[np.ndarray] = ()) -> StaticSolution:
+            certificates: Iterable[np.ndarray] = (), ray: bool = True) -> StaticSolution:
     """Solve the realizability LP: ``A f = b``, ``N >= 0``, friction cones; minimise ``sum N_c``.
 
     Returns the forces of least compressing-wall force when realizable; otherwise
@@ -200,7 +200,7 @@ def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: 
     the layout: a few columns differ). One that proves this LP infeasible
     (:func:`sbopt.lp.proves_infeasible`: no point within ``certificate_gap`` of every row and bound,
     in the LP's units) decides without solving; it comes back as ``certificate``, and so does HiGHS's
-    when the LP is solved and infeasible.
+    when the LP is solved and infeasible (``ray=False``: not asked of HiGHS, the verdict is the same).
     """
     A = system.matrix()  # dimensionless coefficients; the unknowns are scaled: f = force_scale * x
     b = np.asarray(system.rhs, float) / force_scale
@@ -210,7 +210,7 @@ def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: 
     certificates = list(certificates)
     k = None if lp is None or not certificates else first_proof(lp, certificates)
     proof = None if k is None else certificates[k]
-    res = solve_lp(lp) if n and proof is None else None
+    res = solve_lp(lp, ray=ray) if n and proof is None else None
     if res is not None and res.status == "error":
         raise RuntimeError(f"statics LP: no solver gave an answer ({res.message})")
     status = "optimal" if n == 0 else ("infeasible" if proof is not None else res.status)
