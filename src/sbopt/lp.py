@@ -373,9 +373,10 @@ def solve(lp: LP, backends: tuple[str, ...] = DEFAULT_BACKENDS, feas_tol: float 
     scale = _bound_scale(lp)
     messages = []
     for b in backends:
-        tries = [_SOLVE[b]] + ([_RETRY[b]] if b in _RETRY and _SOLVE[b] is _highs else [])
+        own = _SOLVE[b] is _highs  # sbopt's HiGHS (a test may put a backend of its own in its place)
+        tries = [_SOLVE[b]] + ([_RETRY[b]] if b in _RETRY and own else [])
         for attempt in tries:  # HiGHS: a second try with tight tolerances and presolve before the next backend
-            res = attempt(lp, ray=ray) if b == "highs" else attempt(lp)
+            res = attempt(lp, ray=ray) if own else attempt(lp)
             if res.status == "optimal" and lp.violation(res.x) > max(feas_tol, BACKENDS[b].feas_tol) * scale:
                 messages.append(f"{b}: optimal point violates the LP by {lp.violation(res.x):.2e}")
                 continue
