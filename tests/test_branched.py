@@ -296,3 +296,30 @@ def test_the_polished_grid_layout_at_2_28_is_stable_under_round_off():
         assert ev.stress_ratio == pytest.approx(ev.stress_ratio_energy, rel=1e-8)  # s_walls = 1 + e
         values.append(oc.result.stress_ratio)
     assert values[0] == pytest.approx(values[1], rel=1e-7)
+
+
+def test_a_polish_whose_vertices_met_is_still_the_candidate_the_evaluator_checked(monkeypatch):
+    """The branch of the grid candidate where the polished vertices met (the arrangement is not the grid
+    layout's: measured at tan(beta) = 2.28 on one machine, round-off decides it). A spy marks the polish's
+    topology as changed; the candidate must still be the layout the EVALUATOR checked at the polished
+    vertices (its s from the ranked bands, s = 1 + e from its wall forces), with a note that says the
+    vertices met and how many domains the new arrangement has."""
+    from dataclasses import replace
+
+    import sbopt.search.grid as grid_mod
+
+    real = grid_mod.FamilySolver
+
+    class Spy(real):
+        def solve(self, scene, **kw):
+            return replace(super().solve(scene, **kw), topology_preserved=False)
+
+    monkeypatch.setattr(grid_mod, "FamilySolver", Spy)
+    sc = frictional(0.7)
+    oc, _ = grid_mod.grid_outcome(sc, 9)
+    assert oc.result.status.startswith("polished grid layout")
+    note = next(n for n in oc.result.notes if "vertices met" in n)
+    assert f"{len(oc.result.configuration.domains)} domains" in note
+    ev = evaluate(sc, Configuration.from_bands(sc.box, oc.result.configuration.bands))
+    assert ev.stress_ratio_energy == pytest.approx(oc.result.stress_ratio, rel=1e-12)
+    assert ev.stress_ratio == pytest.approx(ev.stress_ratio_energy, rel=1e-8)  # s_walls = 1 + e
