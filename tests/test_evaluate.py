@@ -295,3 +295,28 @@ def test_asking_fewer_certificates_changes_nothing_the_evaluator_reports(monkeyp
         assert a.segment_signs == b.segment_signs and a.contact_signs == b.contact_signs
         assert np.allclose(a.velocities, b.velocities, rtol=0, atol=1e-12)
         assert a.dissipation == pytest.approx(b.dissipation, rel=1e-12, abs=1e-15)
+
+
+def test_sliding_statics_gives_the_builders_systems():
+    """Second method: `statics.SlidingStatics` (made once per layout, a mechanism's entries picked by sign)
+    against `statics_system` built for each mechanism; the same matrix and right-hand side to the last bit
+    for random slip signs, on a mirror pair's start (56 segments) and a lattice."""
+    from sbopt.families import lattice as lattice_family
+    from sbopt.search.generate import generate_families
+    from sbopt.statics import SlidingStatics, statics_system
+
+    sc = Scene.from_aspect(0.6, mu=0.2176)
+    fams = {f.name: f for f in generate_families(6, 6)}
+    rng = np.random.default_rng(3)
+    for fam in (fams["path BL-T-R-B-T-L-B-TR + mirror"], lattice_family(3, 4)):
+        cfg = fam.configuration(np.asarray(fam.theta0), sc.box)
+        topo = cfg.topology
+        K, C = len(topo.segments), len(topo.contacts)
+        sliding = SlidingStatics(topo, cfg.normals, cfg.tangents, cfg.contact_lengths, sc.mu, 0.0, sc.sigma_xx)
+        for _ in range(5):
+            s = rng.choice([-1, 1], size=K)
+            a, la = sliding.system(s)
+            b, lb = statics_system(topo, cfg.normals, cfg.tangents, cfg.contact_lengths, s, np.zeros(C, int), sc.mu,
+                                   0.0, sc.sigma_xx, False)
+            assert la == lb
+            assert np.array_equal(a.matrix(), b.matrix()) and np.array_equal(a.rhs, b.rhs)

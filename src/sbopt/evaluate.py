@@ -34,7 +34,7 @@ from sbopt.configuration import Configuration, centroid
 from sbopt.kinematics import kinematic_system, slip_system, solve_kinematics, wall_slip_system
 from sbopt.mechanisms import faces, slip_signs
 from sbopt.scene import COMPRESSING_WALLS, Scene
-from sbopt.statics import is_determinate, least_norm_forces, realize, statics_system
+from sbopt.statics import SlidingStatics, is_determinate, least_norm_forces, realize, statics_system
 from sbopt.statics import least_violation as least_violation_lp
 from sbopt.tolerances import DEFAULT, Tolerances
 
@@ -195,14 +195,21 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
     unrealized = []
     certs: deque = deque(maxlen=CERTIFICATES)  # maxlen 0 keeps none
     rays = proved = 0  # certificates asked of HiGHS, and faces the kept ones decided (RAY_WARMUP)
+    sliding = None  # the systems of the faces where every band slides (statics.SlidingStatics), made once
     for i in range(len(fs)):
         # a face's signs are those of its margin point; the velocities reported are its central point,
         # computed below for the one face reported
         seg_slip, wall_slip = fs.slips(i)
         seg_s = slip_signs(seg_slip, zero)
         con_s = slip_signs(wall_slip, zero) if frictional else np.zeros(len(topo.contacts), int)
-        system, layout = statics_system(topo, config.normals, config.tangents, config.contact_lengths,
-                                        seg_s, con_s, scene.mu, scene.wall_friction, scene.sigma_xx, frictional)
+        if not frictional and seg_s.all():  # every band slides: the faces differ in friction directions only
+            if sliding is None:
+                sliding = SlidingStatics(topo, config.normals, config.tangents, config.contact_lengths, scene.mu,
+                                         scene.wall_friction, scene.sigma_xx)
+            system, layout = sliding.system(seg_s)
+        else:
+            system, layout = statics_system(topo, config.normals, config.tangents, config.contact_lengths,
+                                            seg_s, con_s, scene.mu, scene.wall_friction, scene.sigma_xx, frictional)
         # the rank of the balance and the least violation matter only for the mechanism reported
         sol = realize(system, layout, fscale, tol.balance, determinacy=False, violation=False, certificates=certs,
                       ray=bool(CERTIFICATES) and (rays < RAY_WARMUP or proved >= rays))

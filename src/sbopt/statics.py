@@ -37,8 +37,8 @@ from sbopt.lp import solve as solve_lp
 from sbopt.scene import COMPRESSING_WALLS
 from sbopt.tolerances import DEFAULT
 
-__all__ = ["ForceLayout", "statics_system", "StaticSolution", "realize", "least_norm_forces", "is_determinate",
-           "least_violation"]
+__all__ = ["ForceLayout", "statics_system", "SlidingStatics", "StaticSolution", "realize", "least_norm_forces",
+           "is_determinate", "least_violation"]
 
 
 @dataclass(frozen=True)
@@ -134,6 +134,40 @@ def statics_system(
                     cones.append((jt, -1, 0.0, mu_w * F))
     layout = ForceLayout(K, comp, tuple(static), tuple(cones))
     return LinearSystem.from_entries(entries, rhs, (2 * topo.n_domains, layout.size)), layout
+
+
+class SlidingStatics:
+    """The force balance of one layout's mechanisms in which every band segment slides, with frictionless
+    walls and numbers (not CasADi): the evaluator's many slip-sign faces of one layout, which differ only
+    in the friction directions.
+
+    Made from :func:`statics_system` at every sign +1 and at every sign -1, whose entries sit at the same
+    places; a mechanism's system takes each segment's entries from the one of its sign, so its numbers are
+    those :func:`statics_system` gives for it (``-n + mu s t`` with ``s = +-1`` is exact either way), and
+    the force layout is the same for every such mechanism."""
+
+    def __init__(self, topo: Topology, normals, tangents, contact_lengths, mu, mu_w, sigma_xx):
+        K, C = len(topo.segments), len(topo.contacts)
+        args = (normals, tangents, contact_lengths)
+        self.plus, self.layout = statics_system(topo, *args, np.ones(K, int), np.zeros(C, int), mu, mu_w, sigma_xx,
+                                                False)
+        self.minus, other = statics_system(topo, *args, -np.ones(K, int), np.zeros(C, int), mu, mu_w, sigma_xx,
+                                           False)
+        if (other != self.layout or not np.array_equal(self.plus.rows, self.minus.rows)
+                or not np.array_equal(self.plus.cols, self.minus.cols)
+                or not np.array_equal(self.plus.rhs, self.minus.rhs)):  # pragma: no cover - the builder's contract
+            raise RuntimeError("statics: the systems of opposite slip signs differ in structure")
+        self._entries = np.flatnonzero(self.plus.cols < K)  # the segments' entries, and their segment
+        self._segment = self.plus.cols[self._entries]
+        self._plus, self._minus = np.asarray(self.plus.vals, float), np.asarray(self.minus.vals, float)
+
+    def system(self, seg_signs) -> tuple[LinearSystem, ForceLayout]:
+        """The balance and force layout of the mechanism with these band slip signs (each +1 or -1)."""
+        s = np.asarray(seg_signs)
+        vals = self._plus.copy()
+        neg = self._entries[s[self._segment] < 0]
+        vals[neg] = self._minus[neg]
+        return LinearSystem(self.plus.rows, self.plus.cols, vals, self.plus.rhs, self.plus.shape), self.layout
 
 
 @dataclass(frozen=True, eq=False)  # holds arrays: compared by identity
