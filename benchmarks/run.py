@@ -485,7 +485,7 @@ def _cpu_model() -> str:
     return platform.processor() or "unknown CPU"
 
 
-def _measure(a, runs, started, load_before, t_all, machine) -> int:
+def _measure(a, runs, started, load_before, t_all, machine) -> None:
     rows = closed_forms(runs)
     rows += nlp_vs_slsqp(runs, (1e-6, 1e-8, 1e-10) if a.quick else (1e-6, 1e-8, 1e-10, 1e-12))
     rows += layout_rows((9, 17) if a.quick else (9, 17, 25, 41), full_max=17 if a.quick else 25, runs=runs)

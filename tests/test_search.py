@@ -272,15 +272,12 @@ def test_the_search_runs_with_single_threaded_blas_and_restores_the_users_thread
     thread, read back with threadpoolctl's own inspection (a second method: the libraries' reported thread
     counts); afterwards the user's setting (2 threads where the library allows it) is back."""
     import scipy.linalg  # noqa: F401 - scipy's BLAS loaded, as in a search
-    from threadpoolctl import threadpool_info, threadpool_limits
+    from threadpoolctl import threadpool_limits
 
     from sbopt.search import run
 
-    def counts():
-        return sorted({i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"})
-
     def spy(family, scene, retries, seed, screen=True):
-        return run.Outcome(family.name, "not_admissible", f"blas threads {counts()}")
+        return run.Outcome(family.name, "not_admissible", f"blas threads {sorted(set(_blas_by_library().values()))}")
 
     monkeypatch.setattr(run, "_decide", spy)
     fams = [path_family(("top",), "BL", "BR"), path_family(("right",), "BL", "TL")]
@@ -291,32 +288,26 @@ def test_the_search_runs_with_single_threaded_blas_and_restores_the_users_thread
     assert [o.reason for o in outs] == ["blas threads [1]"] * 2
 
 
-def _blas_by_library() -> dict:
+def _blas_by_library(info=None) -> dict:
+    """Each BLAS library's thread count, from threadpoolctl's ``threadpool_info`` (this process's, or ``info``)."""
     from threadpoolctl import threadpool_info
 
-    return {i["filepath"]: i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"}
-
-
-def _blas_counts(info=None) -> list:
-    from threadpoolctl import threadpool_info
-
-    import scipy.linalg  # noqa: F401
-
-    return sorted({i["num_threads"] for i in (threadpool_info() if info is None else info) if i["user_api"] == "blas"})
+    return {i["filepath"]: i["num_threads"] for i in (threadpool_info() if info is None else info)
+            if i["user_api"] == "blas"}
 
 
 def test_a_search_worker_started_afresh_limits_its_own_blas():
     """A worker process that does not inherit the parent's limit (the spawn start method) sets it itself:
-    the pool's initializer, read back in the worker with threadpoolctl."""
+    the search pool's initializer (``limit_blas_for_process``), read back in the worker with threadpoolctl."""
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
 
     from threadpoolctl import threadpool_info
 
-    from sbopt.search import run
+    from sbopt.resources import limit_blas_for_process
 
-    with ProcessPoolExecutor(1, mp_context=mp.get_context("spawn"), initializer=run._worker_init) as pool:
-        assert _blas_counts(pool.submit(threadpool_info).result()) == [1]
+    with ProcessPoolExecutor(1, mp_context=mp.get_context("spawn"), initializer=limit_blas_for_process) as pool:
+        assert sorted(set(_blas_by_library(pool.submit(threadpool_info).result()).values())) == [1]
 
 
 def test_overlapping_limits_in_threads_restore_the_users_setting():

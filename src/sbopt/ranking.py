@@ -3,7 +3,8 @@
 Classes: results are sorted by ``e``; a result joins the current class when its ``e`` is
 within ``atol + rtol * |e_first|`` of the class's first (lowest) member, so that a class
 never drifts. Within a class the entries are ordered by family name (and each entry's aliases too):
-their ``e`` are equal to the tolerance, and an order by round-off would change with the machine. Defaults ``rtol = 1e-7``, ``atol = 1e-10``: the NLP reaches ``e`` to about
+their ``e`` are equal to the tolerance, and an order by round-off would change with the machine.
+Defaults ``rtol = 1e-7``, ``atol = 1e-10``: the NLP reaches ``e`` to about
 1e-10 and distinct patterns of the paper differ by far more (documented in
 ``docs/ranking.md``). Only realizable results are ranked; every other family is accounted for
 in ``Ranking.outcomes`` with its verdict and reason (:mod:`sbopt.search.run`).
@@ -416,10 +417,11 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
     groups = group_classes([r.dissipation for _, r in solved], rtol, atol)
     # within a class (equal e to the tolerance) the entries by family name, and each alias list by name:
     # the order of values equal to round-off would otherwise depend on the machine and the BLAS threads
-    order = [i for g in groups for i in sorted(g, key=lambda i: solved[i][0].name)]
+    order: list[int] = []
+    for c, g in enumerate(groups):
+        groups[c] = list(range(len(order), len(order) + len(g)))  # the class's places in the new order
+        order += sorted(g, key=lambda i: solved[i][0].name)
     solved, aliases = [solved[i] for i in order], [sorted(aliases[i]) for i in order]
-    starts = np.cumsum([0] + [len(g) for g in groups])
-    groups = [list(range(int(a), int(b))) for a, b in zip(starts[:-1], starts[1:])]
     class_of = {i: c for c, g in enumerate(groups) for i in g}
     flat = {i: _flat_cached(solved[i][0], solved[i][1], scene, rtol, atol)
             for i in (groups[0] if groups else []) if solved[i][0].kind != "layout-lp"}

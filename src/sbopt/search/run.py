@@ -148,11 +148,6 @@ def _solver(family: Family) -> FamilySolver:
     return solver
 
 
-def _worker_init() -> None:
-    """A search worker's BLAS runs on one thread for the worker's life (the pool's own process)."""
-    limit_blas_for_process()
-
-
 def resident_bytes() -> int:
     """This process's resident memory now (Linux ``/proc/self/statm``; 0 where it cannot be read, and
     then only :data:`MAX_SOLVERS` bounds the solvers kept)."""
@@ -336,7 +331,7 @@ def solve_families(scene: Scene, families: Sequence[Family], workers: int | None
 
             ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
             with ProcessPoolExecutor(max_workers=min(workers, len(remote)), mp_context=ctx,
-                                     initializer=_worker_init) as pool:
+                                     initializer=limit_blas_for_process) as pool:  # the worker's own BLAS
                 tasks = [(s, scene.to_dict(), retries, seed, screen, keys[i]) for i, s in remote]
                 for (i, _), oc in zip(remote, pool.map(_task, tasks, chunksize=1)):
                     out[i] = oc
