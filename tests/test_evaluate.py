@@ -320,3 +320,52 @@ def test_sliding_statics_gives_the_builders_systems():
                                    0.0, sc.sigma_xx, False)
             assert la == lb
             assert np.array_equal(a.matrix(), b.matrix()) and np.array_equal(a.rhs, b.rhs)
+
+
+def _faces_by_hand(scene, cfg):
+    """Every slip-sign face of ``cfg`` with its statics violation, enumerated here face by face (the
+    second method: the evaluator keeps only the least)."""
+    from sbopt.kinematics import kinematic_system, slip_system, solve_kinematics
+    from sbopt.mechanisms import faces, slip_signs
+    from sbopt.statics import least_violation, statics_system
+    from sbopt.tolerances import DEFAULT as tol
+
+    topo = cfg.topology
+    vscale, fscale = scene.loading.strain_rate * scene.box.size, scene.sigma_xx * scene.box.size
+    kin = solve_kinematics(kinematic_system(topo, cfg.normals, scene.u_x, scene.u_y), vscale, tol.kinematics)
+    D = slip_system(topo, cfg.tangents).matrix()
+    zero = vscale * tol.slip_sign
+    fs = faces(kin.v0, kin.null, D, np.zeros((0, D.shape[1])), zero, 4096, tolerances=tol)
+    out = []
+    for i in range(len(fs)):
+        signs = slip_signs(fs.slips(i)[0], zero)
+        system, layout = statics_system(topo, cfg.normals, cfg.tangents, cfg.contact_lengths, signs,
+                                        np.zeros(len(topo.contacts), int), scene.mu, 0.0, scene.sigma_xx, False)
+        out.append((tuple(int(s) for s in signs), least_violation(system.matrix(), np.asarray(system.rhs, float) / fscale,
+                                                                   layout, fscale)))
+    return out
+
+
+def test_an_unrealizable_layout_reports_its_face_of_least_violation():
+    """A layout with several slip-sign faces, none realizable (a mirror pair's default start, one free
+    mode, 3 faces): the evaluator reports the least violation and the signs of the face attaining it,
+    as a face-by-face enumeration here finds them; ``least_violation=False`` and a cap below the face
+    count report the first face without a violation, a cap at the count is the full evaluation."""
+    from sbopt.families import mirrored, path_family
+
+    sc = Scene.from_aspect(0.6, mu=0.2176)
+    fam = mirrored(path_family(("right", "top"), "BL", "BL"))
+    cfg = fam.configuration(np.asarray(fam.theta0, float), sc.box)
+    by_hand = _faces_by_hand(sc, cfg)
+    assert len(by_hand) > 1
+    viols = [v for _, v in by_hand]
+    k = int(np.argmin(viols))
+    assert viols[k] < min(v for i, v in enumerate(viols) if i != k)  # a strict least: the choice is unambiguous
+    full = evaluate(sc, cfg)
+    assert not full.realizable and full.mechanisms_examined == len(by_hand)
+    assert full.violation == pytest.approx(viols[k], rel=1e-9)
+    assert full.segment_signs == by_hand[k][0]
+    for lean in (evaluate(sc, cfg, least_violation=False), evaluate(sc, cfg, least_violation=len(by_hand) - 1)):
+        assert lean.violation is None and lean.segment_signs == by_hand[0][0]
+    capped = evaluate(sc, cfg, least_violation=len(by_hand))
+    assert capped.to_dict() == full.to_dict() and capped.segment_signs == full.segment_signs

@@ -341,3 +341,20 @@ def test_overlapping_limits_in_threads_restore_the_users_setting():
         for t in ts:
             t.join(10)
         assert _blas_by_library() == user
+
+
+def test_a_mirror_pair_whose_first_face_fails_is_decided_from_its_face_of_least_violation():
+    """``path BL-R-T-BL + mirror`` at tan(beta) = 0.6, mu = 0.2176: its default start is not realizable and
+    has 3 faces; from the first one enumerated the NLP failed from every start (sessions 8-12), from the
+    face of least violation (``nlp.method.START_FACES``) it reaches an optimum. Independent source: the
+    evaluator at the optimum's parameters (realizable, the same e)."""
+    from sbopt.families import mirrored
+    from sbopt.search.run import decide
+
+    sc = Scene.from_aspect(0.6, mu=0.2176)
+    fam = mirrored(path_family(("right", "top"), "BL", "BL"))
+    oc = decide(fam, sc)
+    assert oc.verdict == "solved", oc.reason
+    check = evaluate(sc, fam.configuration(oc.result.theta, sc.box))
+    assert check.realizable
+    assert oc.result.dissipation == pytest.approx(check.dissipation, rel=1e-8)

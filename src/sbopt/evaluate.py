@@ -155,7 +155,7 @@ class Evaluation:
 
 
 def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAULT,
-             max_mechanisms: int = 4096, least_violation: bool = True) -> Evaluation:
+             max_mechanisms: int = 4096, least_violation: bool | int = True) -> Evaluation:
     """Evaluate ``config`` in ``scene`` (see the module docstring).
 
     Parameters
@@ -165,8 +165,10 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
         and equal mechanisms; each relative to the box's velocity or force scale.
     max_mechanisms : cap on the slip-sign patterns examined when velocities are not unique.
     least_violation : compute a layout's least violation when it is not realizable (an LP per
-        slip-sign pattern); False leaves ``violation`` None there, for a caller that does not read
-        it (the NLP driver's start, which needs only the mechanism).
+        slip-sign pattern) and report the pattern that attains it (the first of those within round-off
+        of the least): the mechanism closest to realizable. False leaves ``violation`` None there and
+        reports the first pattern enumerated; an integer ``n`` computes it only when at most ``n``
+        patterns were examined (the NLP driver's start, which needs a mechanism and bounds the LPs).
     """
     tol = tolerances
     same = tol.roundoff * scene.box.size
@@ -226,17 +228,22 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
             if best is None or sol.objective < best[0].objective - tol.roundoff * fscale:
                 best = (sol, i, layout, seg_s, con_s, system)
         else:
-            unrealized.append((system, layout))
+            unrealized.append((i, system, layout))
     notes = []
     if kin.dof:
         notes.append(f"domain velocities not unique ({kin.dof} free mode(s)); examined {len(fs)} "
                      "slip-sign pattern(s) and kept the realizable mechanism of least dissipation")
     if best is None:
-        v = fs.central(0)
-        seg_slip, wall_slip = fs.slips(0)
-        violation = None if not least_violation else float(min(
-            least_violation_lp(system.matrix(), np.asarray(system.rhs, float) / fscale, layout, fscale)
-            for system, layout in unrealized))
+        pick, violation = 0, None
+        if least_violation is True or (not isinstance(least_violation, bool) and len(fs) <= least_violation):
+            viols = [least_violation_lp(system.matrix(), np.asarray(system.rhs, float) / fscale, layout, fscale)
+                     for _, system, layout in unrealized]
+            violation = float(min(viols))
+            # the first pattern within round-off of the least: the same choice wherever the LPs' last bits differ
+            pick = unrealized[next(k for k, x in enumerate(viols)
+                                   if x <= violation + tol.roundoff * max(1.0, violation))][0]
+        v = fs.central(pick)
+        seg_slip, wall_slip = fs.slips(pick)
         return Evaluation(True, False, kin.residual, kin.dof, velocities=v.reshape(-1, 2),
                           segment_slip=D @ v, contact_slip=W @ v, mechanisms_examined=len(fs),
                           notes=tuple(notes + ["no balanced forces with N >= 0 inside the friction cones"]),

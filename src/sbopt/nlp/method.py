@@ -45,9 +45,19 @@ from sbopt.nlp.result import OptimizationResult
 from sbopt.scene import Scene
 from sbopt.tolerances import DEFAULT, TINY, Tolerances
 
-__all__ = ["FamilySolver", "optimize", "SYMMETRY_MODES", "UNREALIZABLE_START_ITER", "UNREALIZABLE_START_RESTO"]
+__all__ = ["FamilySolver", "optimize", "SYMMETRY_MODES", "START_FACES", "UNREALIZABLE_START_ITER",
+           "UNREALIZABLE_START_RESTO"]
 
 SYMMETRY_MODES = ("auto", "require", "off")
+
+#: A start that no force layout realizes fixes the slip signs of one face of its slip-sign arrangement:
+#: the face of least statics violation (the mechanism closest to realizable; one LP per face) when the
+#: start has at most START_FACES faces, else the first face enumerated. Measured at tan(beta) = 0.6,
+#: mu = 0.2176, 8x8 / 6 against the first face always: 5 more families decided (mirror pairs, whose
+#: starts mostly have 3 faces and whose first face is one-sided), none lost, every other e the same
+#: to the last bit; at 4x4 / 3 and tan(beta) = 0.5, 0.9, 1.2, 2: 2 to 3 more each, none lost
+#: (docs/ranking.md, "What solver_failed hides").
+START_FACES = 64
 
 #: IPOPT iterations (one pass) for a start whose mechanism is not realizable (see ``_solve_from``).
 UNREALIZABLE_START_ITER = 200
@@ -291,8 +301,8 @@ class FamilySolver:
         box = scene.box
         th1 = np.asarray(th0, float) if red is None or not fam.n_params else red.expand(red.restrict(th0))
         reference = fam.configuration(th1, box)
-        # the start needs the mechanism, not how far from realizable it is (see _rebuild)
-        ev = evaluate(scene, reference, self.tol, least_violation=False)
+        # the start needs a mechanism: the face closest to realizable when it has few faces (START_FACES)
+        ev = evaluate(scene, reference, self.tol, least_violation=START_FACES)
         if not ev.admissible and fam.n_params and (red is None or red.n_free):
             # project onto the admissible parameters only when the start is not admissible: an
             # admissible start is its own projection, and moving it by the solver's 1e-10 splits
@@ -301,7 +311,7 @@ class FamilySolver:
             if not ok:
                 raise RuntimeError(f"{fam.name}: no admissible parameters near the start")
             reference = fam.configuration(th1, box)
-            ev = evaluate(scene, reference, self.tol, least_violation=False)
+            ev = evaluate(scene, reference, self.tol, least_violation=START_FACES)
         if not ev.admissible:
             raise RuntimeError(f"{fam.name}: not kinematically admissible")
         mech, x0, notes = self._start(scene, reference, ev, th1, red)
