@@ -260,7 +260,9 @@ class FamilyNLP:
         self.family, self.reference, self.mechanism = family, reference, mechanism
         self.reduction = reduction
         self.x_ref, self.p_ref = np.array(x_ref, float), np.array(p_ref, float)
-        key = _cache_key(family, reference, mechanism, reduction, angle_margin, options, objective, x_ref, p_ref)
+        # no key (nor the serialised problem) when the cache is off: neither would be read
+        key = (_cache_key(family, reference, mechanism, reduction, angle_margin, options, objective, x_ref, p_ref)
+               if cache.enabled() else None)
         data = cache.load(key) if key is not None else None
         if data is not None and self._load(data, options):
             self.cached = True
