@@ -39,6 +39,10 @@ _WARM = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-10, "ipopt.wa
          "ipopt.warm_start_mult_bound_push": 1e-12}
 
 
+#: CasADi's IPOPT options that take a derivative function, and the name of the one a solver makes.
+_DERIVATIVES = {"grad_f": "nlp_grad_f", "jac_g": "nlp_jac_g", "hess_lag": "nlp_hess_l"}
+
+
 class CompiledSolvers:
     """IPOPT solvers of one problem ``{"x", "p", "f", "g"}`` (CasADi SX), compiled on demand and kept.
 
@@ -50,6 +54,7 @@ class CompiledSolvers:
         self.name = name
         self.options = {**IPOPT_OPTIONS, **(options or {})}
         self._solvers: dict = {}
+        self._derivatives: dict = {}  # IPOPT's derivative functions of this problem, made by the first solver
 
     def get(self, exact: bool = False, warm: bool = False, max_iter: int | None = None,
             max_resto_iter: int | None = None):
@@ -69,7 +74,15 @@ class CompiledSolvers:
                 opts["ipopt.max_resto_iter"] = int(max_resto_iter)
             tag = (f"{'exact' if exact else 'lbfgs'}{'_warm' if warm else ''}{'' if max_iter is None else max_iter}"
                    f"{'' if max_resto_iter is None else f'_resto{max_resto_iter}'}")
-            self._solvers[key] = ca.nlpsol("sbopt_" + re.sub(r"[^A-Za-z0-9]+", "_", f"{self.name}_{tag}"), "ipopt", self.problem, opts)
+            # the gradient, the constraint Jacobian and (exact) the Lagrangian's Hessian are the same functions
+            # for every solver of the problem: made once by CasADi and handed to the next solvers, which then
+            # skip their generation (the options differ, the derivatives do not)
+            opts.update({k: f for k, f in self._derivatives.items() if exact or k != "hess_lag"})
+            solver = ca.nlpsol("sbopt_" + re.sub(r"[^A-Za-z0-9]+", "_", f"{self.name}_{tag}"), "ipopt", self.problem, opts)
+            for k, name in _DERIVATIVES.items():
+                if k not in self._derivatives and (exact or k != "hess_lag"):
+                    self._derivatives[k] = solver.get_function(name)
+            self._solvers[key] = solver
         return self._solvers[key]
 
     def solve(self, x0, p, lbx, ubx, lbg, ubg, rounds: int = 3, polish: bool = True,
