@@ -54,9 +54,8 @@ SYMMETRY_MODES = ("auto", "require", "off")
 #: the face of least statics violation (the mechanism closest to realizable; one LP per face) when the
 #: start has at most START_FACES faces, else the first face enumerated. Measured at tan(beta) = 0.6,
 #: mu = 0.2176, 8x8 / 6 against the first face always: 5 more families decided (mirror pairs, whose
-#: starts mostly have 3 faces and whose first face is one-sided), none lost, every other e the same
-#: to the last bit; at 4x4 / 3 and tan(beta) = 0.5, 0.9, 1.2, 2: 2 to 3 more each, none lost
-#: (docs/ranking.md, "What solver_failed hides").
+#: starts mostly have 3 faces), none lost, every other e the same to the last bit; at 4x4 / 3 and
+#: tan(beta) = 0.5, 0.9, 1.2, 2: 2 to 3 more each, none lost (docs/ranking.md, "Session 13").
 START_FACES = 64
 
 #: IPOPT iterations (one pass) for a start whose mechanism is not realizable (see ``_solve_from``).
