@@ -351,3 +351,28 @@ def test_the_reduced_nlp_is_the_full_one_on_the_fixed_points(monkeypatch):
     g = np.asarray(full_nlp._g_all(x_full, p)).ravel()
     assert np.max(np.concatenate([full_nlp._lbg_all - g, g - full_nlp._ubg_all])) <= 1e-9
     assert isinstance(red_nlp, FamilyNLP) and solver._full is None  # the expressions do not outlive the solve
+
+
+def test_a_polish_afterwards_is_the_polished_solve():
+    """``CompiledSolvers.polish`` on an unpolished result gives the point and iteration count of the
+    polished solve from the same start (second method: ``solve(..., polish=True)``, which runs the same
+    passes and then the same polish); a result whose last pass did not converge is left as it is."""
+    import casadi as ca
+
+    from sbopt.nlp.solver import CompiledSolvers
+
+    x = ca.SX.sym("x", 2)
+    prob = {"x": x, "p": ca.SX.sym("p", 0), "f": (x[0] - 1) ** 2 + (x[1] - 2) ** 4 + x[0] * x[1],
+            "g": x[0] + x[1]}
+    cs = CompiledSolvers(prob, "polish_toy")
+    args = (np.array([3.0, -1.0]), [], np.full(2, -5.0), np.full(2, 5.0), np.array([-1.0]), np.array([4.0]))
+    xa, sa = cs.solve(*args, rounds=2, polish=True)
+    xr, sr = cs.solve(*args, rounds=2, polish=False)
+    xb, sb = cs.polish(xr, *args[1:], sr)
+    assert sr["return_status"] == "Solve_Succeeded" and sr["rounds"] == 1  # the quasi-Newton pass converged
+    assert sb["iter_count"] > sr["iter_count"]  # the polish ran
+    assert np.array_equal(xa, xb) and sa["iter_count"] == sb["iter_count"]
+    xc, sc = cs.solve(*args, rounds=1, polish=False, max_iter=1)
+    assert sc["return_status"] != "Solve_Succeeded"
+    xd, sd = cs.polish(xc, *args[1:], sc)
+    assert np.array_equal(xc, xd) and sd["iter_count"] == sc["iter_count"]

@@ -268,12 +268,12 @@ class FamilySolver:
         try:
             nlp = self._nlp(reference, mech, x_ref, scene_parameters(scene), None)
             # the check compares e only, so its passes are not polished (the exact-Hessian polish, and
-            # compiling it, cost about a tenth of a symmetric lattice's solve); a lower e is solved again
-            # from the same start with the polish, the same passes and so the same point
+            # compiling it, cost about a tenth of a symmetric lattice's solve); a lower e is polished
+            # afterwards, the point a polished solve from the same start gives (its passes not run again)
             raw = nlp.solve(scene, x0, rounds=self.rounds, polish=False)
             lower = raw["e"] < res.dissipation - tol
             if lower:
-                raw = nlp.solve(scene, x0, rounds=self.rounds)
+                raw = nlp.polish(scene, raw)
             # only a lower e can replace the symmetric optimum: a candidate that is not lower keeps
             # ``res`` whatever the evaluator says of it, so it is neither rebuilt nor evaluated
             lower = lower and raw["e"] < res.dissipation - tol

@@ -383,6 +383,16 @@ class FamilyNLP:
         p = scene_parameters(scene)
         x, stats = self.solvers.solve(x0, p, self.lbx, self.ubx, self.lbg, self.ubg, rounds, polish, max_iter,
                                       max_resto_iter)
+        return self._report(p, x, stats)
+
+    def polish(self, scene: Scene, raw: dict) -> dict:
+        """A result of ``solve(..., polish=False)`` polished (:meth:`CompiledSolvers.polish`): what
+        ``solve`` with the polish gives from the same start."""
+        p = scene_parameters(scene)
+        x, stats = self.solvers.polish(raw["x"], p, self.lbx, self.ubx, self.lbg, self.ubg, raw["stats"])
+        return self._report(p, x, stats)
+
+    def _report(self, p, x: np.ndarray, stats: dict) -> dict:
         e, syy, dv, w, ang = (np.asarray(a).ravel() for a in self._aux(x, p))
         gval = np.asarray(self._g_all(x, p)).ravel()
         viol = float(np.max(np.concatenate([[0.0], self._lbg_all - gval, gval - self._ubg_all])))
@@ -390,5 +400,5 @@ class FamilyNLP:
             "x": x, "e": float(e[0]), "sigma_yy": float(syy[0]), "slip": dv, "wall_slip": w, "angles": ang,
             "status": stats.get("return_status", "unknown"), "success": bool(stats.get("success", False)),
             "iterations": int(stats.get("iter_count", -1)), "time": float(stats.get("t_wall_total", np.nan)),
-            "violation": viol, "rounds": stats["rounds"],
+            "violation": viol, "rounds": stats["rounds"], "stats": stats,
         }

@@ -106,11 +106,20 @@ class CompiledSolvers:
             lam = {"lam_x0": sol["lam_x"], "lam_g0": sol["lam_g"]}
             if stats.get("return_status") == "Solve_Succeeded":
                 break
-        if polish and stats.get("return_status") == "Solve_Succeeded" and k % 2 == 0:
-            solver = self.get(exact=True, warm=True)
-            sol2 = solver(x0=x, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **lam)
-            st2 = solver.stats()
-            iters += int(st2.get("iter_count", 0))
-            if st2.get("return_status") == "Solve_Succeeded":
-                x = np.asarray(sol2["x"]).ravel()
-        return x, dict(stats, iter_count=iters, t_wall_total=time.perf_counter() - t0, rounds=k + 1)
+        out = dict(stats, iter_count=iters, t_wall_total=time.perf_counter() - t0, rounds=k + 1, lam=lam)
+        return self.polish(x, p, lbx, ubx, lbg, ubg, out) if polish else (x, out)
+
+    def polish(self, x, p, lbx, ubx, lbg, ubg, stats: dict) -> tuple[np.ndarray, dict]:
+        """The polish of :meth:`solve` on its unpolished result ``(x, stats)`` (``polish=False``): the point
+        and statistics that :meth:`solve` with the polish gives from the same start, without its passes
+        again. Nothing is done unless the last pass was a quasi-Newton one that converged fully."""
+        if stats.get("return_status") != "Solve_Succeeded" or (stats["rounds"] - 1) % 2 != 0:
+            return x, stats
+        t0 = time.perf_counter()
+        solver = self.get(exact=True, warm=True)
+        sol = solver(x0=x, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **stats["lam"])
+        st = solver.stats()
+        if st.get("return_status") == "Solve_Succeeded":
+            x = np.asarray(sol["x"]).ravel()
+        return x, dict(stats, iter_count=stats["iter_count"] + int(st.get("iter_count", 0)),
+                       t_wall_total=stats["t_wall_total"] + time.perf_counter() - t0)
