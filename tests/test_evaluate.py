@@ -267,30 +267,33 @@ def test_farkas_certificates_change_nothing_the_evaluator_reports(monkeypatch, m
 
 
 def test_asking_fewer_certificates_changes_nothing_the_evaluator_reports(monkeypatch):
-    """The evaluator stops asking HiGHS for certificates where they do not pay (``RAY_WARMUP``): on a 7 x 7
-    lattice at its uniform cells (127 faces, one realizable) it asks fewer than when it always asks, and
-    both report what the second method reports, every LP solved (``CERTIFICATES = 0``): the verdict, the
-    mechanism, the velocities and e."""
+    """The evaluator stops asking HiGHS for certificates, and trying the kept ones, where they do not pay
+    (``RAY_WARMUP``): on a 7 x 7 lattice at its uniform cells (127 faces, one realizable) it asks fewer
+    and tries them on fewer faces than when it always does, and both report what the second method
+    reports, every LP solved (``CERTIFICATES = 0``): the verdict, the mechanism, the velocities and e."""
     import sbopt.evaluate as ev_mod
     import sbopt.lp as lp_mod
+    import sbopt.statics as statics_mod
     from sbopt.families import lattice as lattice_family
 
     sc = Scene.from_aspect(0.6, mu=0.2176)
     fam = lattice_family(7, 7)
     cfg = fam.configuration(np.array([1 / 7] * 12 + [0.5]), sc.box)
-    asked = []
-    real = lp_mod._dual_ray
+    asked, tried = [], []
+    real, real_proof = lp_mod._dual_ray, statics_mod.first_proof
     monkeypatch.setattr(lp_mod, "_dual_ray", lambda h, lp: asked.append(1) or real(h, lp))
+    monkeypatch.setattr(statics_mod, "first_proof", lambda lp, c: tried.append(1) or real_proof(lp, c))
     runs = {}
     for name, warmup, certs in (("policy", ev_mod.RAY_WARMUP, 4), ("always", 10**9, 4), ("none", 0, 0)):
         monkeypatch.setattr(ev_mod, "RAY_WARMUP", warmup)
         monkeypatch.setattr(ev_mod, "CERTIFICATES", certs)
-        asked.clear()
-        runs[name] = (evaluate(sc, cfg), len(asked))
-    assert runs["none"][1] == 0 and 0 < runs["policy"][1] < runs["always"][1]
+        asked.clear(), tried.clear()
+        runs[name] = (evaluate(sc, cfg), len(asked), len(tried))
+    assert runs["none"][1] == runs["none"][2] == 0
+    assert 0 < runs["policy"][1] < runs["always"][1] and 0 < runs["policy"][2] < runs["always"][2]
     b = runs["none"][0]
     assert b.realizable and b.mechanisms_examined > 100
-    for a, _ in (runs["policy"], runs["always"]):
+    for a, _, _ in (runs["policy"], runs["always"]):
         assert a.realizable == b.realizable and a.mechanisms_examined == b.mechanisms_examined
         assert a.segment_signs == b.segment_signs and a.contact_signs == b.contact_signs
         assert np.allclose(a.velocities, b.velocities, rtol=0, atol=1e-12)

@@ -48,12 +48,14 @@ log = logging.getLogger("sbopt")
 #: pair's 1649 unrealizable faces, 4 certificates decided 1187 without an LP. 0 solves every LP.
 CERTIFICATES = 4
 
-#: HiGHS is asked for an infeasible face's certificate while the kept ones have decided at least as many
-#: faces as were asked for, or for the first RAY_WARMUP (the verdicts are the same either way: a
-#: certificate only spares an LP). A certificate costs a solve and more on a large LP, and pays only where
-#: one obstruction rules out many faces: measured, the 9x9 lattice's 511 faces (324 segments) asked 423
-#: certificates at 3.3 ms each, 1.4 s of a 3.3 s evaluation, to spare 86 LPs of 0.5 ms; the mirror pair
-#: above needed 462 for its 1187.
+#: HiGHS is asked for an infeasible face's certificate, and the kept ones are tried on the next face,
+#: while the kept ones have decided at least as many faces as were asked for, or for the first RAY_WARMUP
+#: (the verdicts are the same either way: a certificate only spares an LP). A certificate costs a solve and
+#: more on a large LP, and pays only where one obstruction rules out many faces: measured, the 9x9
+#: lattice's 511 faces (324 segments) asked 423 certificates at 3.3 ms each, 1.4 s of a 3.3 s evaluation,
+#: to spare 86 LPs of 0.5 ms; the mirror pair above needed 462 for its 1187. Trying the kept ones costs
+#: two dense products with the face's LP matrix: on the 12x12 lattice's 4095 faces at its uniform cells,
+#: 3.9 s of a 12.7 s evaluation, before they stopped being tried once they had stopped paying (session 13).
 RAY_WARMUP = 8
 
 
@@ -213,8 +215,10 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
             system, layout = statics_system(topo, config.normals, config.tangents, config.contact_lengths,
                                             seg_s, con_s, scene.mu, scene.wall_friction, scene.sigma_xx, frictional)
         # the rank of the balance and the least violation matter only for the mechanism reported
-        sol = realize(system, layout, fscale, tol.balance, determinacy=False, violation=False, certificates=certs,
-                      ray=bool(CERTIFICATES) and (rays < RAY_WARMUP or proved >= rays))
+        # the kept certificates are tried, and HiGHS asked for new ones, only while they pay (RAY_WARMUP)
+        paying = bool(CERTIFICATES) and (rays < RAY_WARMUP or proved >= rays)
+        sol = realize(system, layout, fscale, tol.balance, determinacy=False, violation=False,
+                      certificates=certs if paying else (), ray=paying)
         if sol.certificate is not None:
             for k, old in enumerate(certs):  # most recently useful first
                 if old is sol.certificate:
