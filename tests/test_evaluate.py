@@ -344,8 +344,8 @@ def _faces_by_hand(scene, cfg):
         signs = slip_signs(fs.slips(i)[0], zero)
         system, layout = statics_system(topo, cfg.normals, cfg.tangents, cfg.contact_lengths, signs,
                                         np.zeros(len(topo.contacts), int), scene.mu, 0.0, scene.sigma_xx, False)
-        out.append((tuple(int(s) for s in signs), least_violation(system.matrix(), np.asarray(system.rhs, float) / fscale,
-                                                                   layout, fscale)))
+        rhs = np.asarray(system.rhs, float) / fscale
+        out.append((tuple(int(s) for s in signs), least_violation(system.matrix(), rhs, layout, fscale)))
     return out
 
 

@@ -78,10 +78,11 @@ class CompiledSolvers:
             # for every solver of the problem: made once by CasADi and handed to the next solvers, which then
             # skip their generation (the options differ, the derivatives do not)
             opts.update({k: f for k, f in self._derivatives.items() if exact or k != "hess_lag"})
-            solver = ca.nlpsol("sbopt_" + re.sub(r"[^A-Za-z0-9]+", "_", f"{self.name}_{tag}"), "ipopt", self.problem, opts)
-            for k, name in _DERIVATIVES.items():
+            name = "sbopt_" + re.sub(r"[^A-Za-z0-9]+", "_", f"{self.name}_{tag}")
+            solver = ca.nlpsol(name, "ipopt", self.problem, opts)
+            for k, made in _DERIVATIVES.items():
                 if k not in self._derivatives and (exact or k != "hess_lag"):
-                    self._derivatives[k] = solver.get_function(name)
+                    self._derivatives[k] = solver.get_function(made)
             self._solvers[key] = solver
         return self._solvers[key]
 
