@@ -131,8 +131,10 @@ def test_steep_friction_is_not_realizable():
 
 
 def test_skipping_the_least_violation_changes_nothing_else():
-    """``least_violation=False`` (the NLP driver's start) leaves ``violation`` None where the layout is
-    not realizable and every other field as the full evaluation gives it (second method: the full one)."""
+    """``least_violation=False`` leaves ``violation`` None where the layout is not realizable and every
+    other field of the summary as the full evaluation gives it (second method: the full one), on layouts
+    with one slip-sign face (with several, the full evaluation reports the face of least violation:
+    ``test_an_unrealizable_layout_reports_its_face_of_least_violation``)."""
     sc = Scene.from_aspect(0.2, mu=0.5)
     for bands in (diagonal(1.0, 0.2), x_pattern(1.0, 0.2)):
         cfg = Configuration.from_bands(sc.box, bands)
@@ -372,3 +374,8 @@ def test_an_unrealizable_layout_reports_its_face_of_least_violation():
         assert lean.violation is None and lean.segment_signs == by_hand[0][0]
     capped = evaluate(sc, cfg, least_violation=len(by_hand))
     assert capped.to_dict() == full.to_dict() and capped.segment_signs == full.segment_signs
+    for same in (True, np.True_):  # booleans are not caps: True is every face, not one
+        assert evaluate(sc, cfg, least_violation=same).segment_signs == full.segment_signs
+    for none in (None, 0, 1):
+        ev = evaluate(sc, cfg, least_violation=none)
+        assert ev.violation is None and ev.segment_signs == by_hand[0][0]

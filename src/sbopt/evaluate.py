@@ -43,9 +43,10 @@ __all__ = ["Evaluation", "evaluate", "slip_signs", "CERTIFICATES", "RAY_WARMUP"]
 log = logging.getLogger("sbopt")
 
 #: Farkas certificates of unrealizable slip-sign faces the evaluator keeps and tries on the next faces
-#: before it solves their statics LP (most recently useful first). Neighbouring faces differ in a few
-#: friction directions, and one obstruction often rules out many of them: measured on an 8x8 / 6 mirror
-#: pair's 1649 unrealizable faces, 4 certificates decided 1187 without an LP. 0 solves every LP.
+#: before it solves their statics LP (most recently useful first; while they pay, RAY_WARMUP).
+#: Neighbouring faces differ in a few friction directions, and one obstruction often rules out many of
+#: them: measured on an 8x8 / 6 mirror pair's 1649 unrealizable faces, 4 certificates decided 1187
+#: without an LP. 0 solves every LP.
 CERTIFICATES = 4
 
 #: HiGHS is asked for an infeasible face's certificate, and the kept ones are tried on the next face,
@@ -56,6 +57,13 @@ CERTIFICATES = 4
 #: to spare 86 LPs of 0.5 ms; the mirror pair above needed 462 for its 1187. Trying the kept ones costs
 #: two dense products with the face's LP matrix: on the 12x12 lattice's 4095 faces at its uniform cells,
 #: 3.9 s of a 12.7 s evaluation, before they stopped being tried once they had stopped paying (session 13).
+#: Once both stop they do not resume, since no new certificate comes and the kept ones decide nothing
+#: more: a layout whose certificates start paying late is then solved LP by LP. Measured on the 8x8 / 6
+#: mirror pair ``path BL-T-R-B-T-L-B-TR + mirror`` at tan(beta) = 0.6 (1625 faces): 584 -> 1622 LPs,
+#: 0.97 -> 1.14 s; over the default starts of all 71 mirror pairs of 8x8 / 6 at tan(beta) = 0.6 and 1
+#: the evaluations took the same time within noise (6.8-7.1 s against 6.85-6.9 s, 7.4-7.5 s against
+#: 7.2-7.45 s). Rules that kept trying at a lower rate (every 8th face, or while they decided 20 % of the
+#: faces tried) tried stale certificates and regained nothing.
 RAY_WARMUP = 8
 
 
@@ -156,8 +164,8 @@ class Evaluation:
         return out
 
 
-def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAULT,
-             max_mechanisms: int = 4096, least_violation: bool | int = True) -> Evaluation:
+def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAULT, max_mechanisms: int = 4096,
+             least_violation: bool | int | None = True) -> Evaluation:
     """Evaluate ``config`` in ``scene`` (see the module docstring).
 
     Parameters
@@ -169,8 +177,9 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
     least_violation : compute a layout's least violation when it is not realizable (an LP per
         slip-sign pattern) and report the pattern that attains it (the first of those within round-off
         of the least): the mechanism closest to realizable. False leaves ``violation`` None there and
-        reports the first pattern enumerated; an integer ``n`` computes it only when at most ``n``
-        patterns were examined (the NLP driver's start, which needs a mechanism and bounds the LPs).
+        reports the first pattern enumerated (so does None); an integer ``n`` computes it only when at
+        most ``n`` patterns were examined (the NLP driver's start, which needs a mechanism and bounds the
+        LPs; ``True`` and ``numpy.True_`` mean every pattern, the integer 1 only one).
     """
     tol = tolerances
     same = tol.roundoff * scene.box.size
@@ -239,13 +248,17 @@ def evaluate(scene: Scene, config: Configuration, tolerances: Tolerances = DEFAU
                      "slip-sign pattern(s) and kept the realizable mechanism of least dissipation")
     if best is None:
         pick, violation = 0, None
-        if least_violation is True or (not isinstance(least_violation, bool) and len(fs) <= least_violation):
+        if least_violation is None or isinstance(least_violation, (bool, np.bool_)):
+            cap = len(fs) if least_violation else -1
+        else:
+            cap = int(least_violation)
+        if len(fs) <= cap:
             viols = [least_violation_lp(system.matrix(), np.asarray(system.rhs, float) / fscale, layout, fscale)
                      for _, system, layout in unrealized]
             violation = float(min(viols))
             # the first pattern within round-off of the least: the same choice wherever the LPs' last bits differ
-            pick = unrealized[next(k for k, x in enumerate(viols)
-                                   if x <= violation + tol.roundoff * max(1.0, violation))][0]
+            near = [k for k, x in enumerate(viols) if x <= violation + tol.roundoff * max(1.0, violation)]
+            pick = unrealized[near[0] if near else 0][0]  # none near: a NaN violation, reported as it is
         v = fs.central(pick)
         seg_slip, wall_slip = fs.slips(pick)
         return Evaluation(True, False, kin.residual, kin.dof, velocities=v.reshape(-1, 2),

@@ -379,7 +379,8 @@ class FamilyNLP:
               max_iter: int | None = None, max_resto_iter: int | None = None) -> dict:
         """Solve from ``x0`` with the compiled solvers (:meth:`CompiledSolvers.solve`) and report the
         point, ``e``, ``sigma_yy``, slips, angles, IPOPT's status and the largest violation of any
-        constraint, the dropped dependent equalities included."""
+        constraint, the dropped dependent equalities included; ``stats``: the solver's statistics
+        (:meth:`CompiledSolvers.solve`), which :meth:`polish` needs."""
         p = scene_parameters(scene)
         x, stats = self.solvers.solve(x0, p, self.lbx, self.ubx, self.lbg, self.ubg, rounds, polish, max_iter,
                                       max_resto_iter)

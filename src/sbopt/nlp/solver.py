@@ -92,7 +92,8 @@ class CompiledSolvers:
         convergence, then (``polish``) a warm exact-Hessian Newton polish from the converged point
         (flat minima such as a lattice's cell heights are resolved to the angle accuracy the tests ask
         for). ``max_iter`` and ``max_resto_iter`` cap each pass (not the polish). Returns the point and
-        IPOPT's statistics."""
+        IPOPT's statistics of the last pass, with the totals ``iter_count`` and ``t_wall_total``, the
+        passes run (``rounds``) and the last pass's multipliers (``lam``, what :meth:`polish` starts from)."""
         x = np.clip(np.asarray(x0, float), lbx, ubx)
         iters, t0 = 0, time.perf_counter()
         lam: dict = {}
