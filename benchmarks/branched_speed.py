@@ -2,8 +2,10 @@
 
 For the frictional scene (mu = 0.226, mu_w = 0.12) at tan(beta) = 0.5, 0.7 and 1.0, every branched
 template and every reflecting path (with its mirror pair) up to 3 reflections is solved by its own
-FamilySolver (the compile included, the NLP cache off), as the ranking solves it. The error is
-|e_NLP - e_evaluator| at the NLP's optimum (the evaluator is the independent check). Writes
+FamilySolver (the compile included, the NLP cache off). The error is |e_NLP - e_evaluator| at the
+NLP's optimum (the evaluator is the independent check). A second table gives each family's time in
+the search itself (``solve_families`` over the branched space at 4x4 / 3, one process, outcome and NLP
+caches off: the screens, the starts, the retries and the failures included). Writes
 docs/benchmarks/branched_speed.{md,csv}.
 
     PYTHONPATH=src nice python benchmarks/branched_speed.py
@@ -20,6 +22,8 @@ from sbopt.families import mirrored, reflecting_paths, x_pattern
 from sbopt.families.branched import branched_families
 from sbopt.nlp import FamilySolver, cache
 from sbopt.scene import Scene
+from sbopt.search.generate import generate_families
+from sbopt.search.run import solve_families
 
 ROOT = Path(__file__).parents[1]
 ASPECTS = (0.5, 0.7, 1.0)
@@ -79,6 +83,23 @@ def main() -> None:
             e = "-" if r.get("error") is None else f"{r['error']:.1e}"
             lines.append(f"| {r['aspect']:g} | {r['family']} | {r.get('n_params', '-')} | {r['time_s']:.2f} | "
                          f"{r['status']} | {s} | {e} |")
+    lines += ["", "In the search (`solve_families`, branched space, 4x4 / 3, one process, caches off; every outcome "
+              "of the kind, failures included; the path families are the reflecting paths and their mirror pairs):",
+              "", "| tan(beta) | kind | families | mean time (s) | median time (s) | ratio of the means to the paths' |",
+              "|---|---|---|---|---|---|"]
+    for t in ASPECTS:
+        sc = Scene.from_aspect(t, 0.226, wall_friction=0.12)
+        fams = generate_families(4, 3, space="branched")
+        outs = solve_families(sc, fams, workers=1, progress=False)
+        kinds = {"branched": [], "path": []}
+        for fam, oc in zip(fams, outs):
+            kind = "branched" if fam.kind == "branched" else ("path" if fam.kind in ("path", "mirrored") else None)
+            if kind:
+                kinds[kind].append(oc.time_s)
+        base = statistics.mean(kinds["path"])
+        for kind, ts in kinds.items():
+            lines.append(f"| {t:g} | {kind} | {len(ts)} | {statistics.mean(ts):.3f} | {statistics.median(ts):.3f} | "
+                         f"{statistics.mean(ts) / base:.1f}x |")
     load = Path("/proc/loadavg").read_text().split()[0] if Path("/proc/loadavg").exists() else "?"
     (out / "branched_speed.md").write_text(
         "# Branched templates against reflecting paths: time per family and error\n\n"
