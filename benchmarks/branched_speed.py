@@ -87,9 +87,9 @@ def main() -> None:
               "of the kind, failures included; the path families are the reflecting paths and their mirror pairs):",
               "", "| tan(beta) | kind | families | mean time (s) | median time (s) | ratio of the means to the paths' |",
               "|---|---|---|---|---|---|"]
+    fams = generate_families(4, 3, space="branched")
     for t in ASPECTS:
         sc = Scene.from_aspect(t, 0.226, wall_friction=0.12)
-        fams = generate_families(4, 3, space="branched")
         outs = solve_families(sc, fams, workers=1, progress=False)
         kinds = {"branched": [], "path": []}
         for fam, oc in zip(fams, outs):

@@ -55,15 +55,10 @@ CERTIFICATES = 4
 #: more on a large LP, and pays only where one obstruction rules out many faces: measured, the 9x9
 #: lattice's 511 faces (324 segments) asked 423 certificates at 3.3 ms each, 1.4 s of a 3.3 s evaluation,
 #: to spare 86 LPs of 0.5 ms; the mirror pair above needed 462 for its 1187. Trying the kept ones costs
-#: two dense products with the face's LP matrix: on the 12x12 lattice's 4095 faces at its uniform cells,
-#: 3.9 s of a 12.7 s evaluation, before they stopped being tried once they had stopped paying (session 13).
-#: Once both stop they do not resume, since no new certificate comes and the kept ones decide nothing
-#: more: a layout whose certificates start paying late is then solved LP by LP. Measured on the 8x8 / 6
-#: mirror pair ``path BL-T-R-B-T-L-B-TR + mirror`` at tan(beta) = 0.6 (1625 faces): 584 -> 1622 LPs,
-#: 0.97 -> 1.14 s; over the default starts of all 71 mirror pairs of 8x8 / 6 at tan(beta) = 0.6 and 1
-#: the evaluations took the same time within noise (6.8-7.1 s against 6.85-6.9 s, 7.4-7.5 s against
-#: 7.2-7.45 s). Rules that kept trying at a lower rate (every 8th face, or while they decided 20 % of the
-#: faces tried) tried stale certificates and regained nothing.
+#: two dense products with the face's LP matrix (the 12x12 lattice at its uniform cells: 3.9 s of a
+#: 12.7 s evaluation when they were tried on every face). Once both stop they do not resume, so a layout
+#: whose certificates pay only late is solved LP by LP; what that costs, and the rules tried instead:
+#: docs/evaluator.md, "Trying the kept ones (session 13)".
 RAY_WARMUP = 8
 
 

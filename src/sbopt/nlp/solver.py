@@ -77,12 +77,13 @@ class CompiledSolvers:
             # the gradient, the constraint Jacobian and (exact) the Lagrangian's Hessian are the same functions
             # for every solver of the problem: made once by CasADi and handed to the next solvers, which then
             # skip their generation (the options differ, the derivatives do not)
-            opts.update({k: f for k, f in self._derivatives.items() if exact or k != "hess_lag"})
+            used = [k for k in _DERIVATIVES if exact or k != "hess_lag"]  # L-BFGS has no Hessian
+            opts.update({k: self._derivatives[k] for k in used if k in self._derivatives})
             name = "sbopt_" + re.sub(r"[^A-Za-z0-9]+", "_", f"{self.name}_{tag}")
             solver = ca.nlpsol(name, "ipopt", self.problem, opts)
-            for k, made in _DERIVATIVES.items():
-                if k not in self._derivatives and (exact or k != "hess_lag"):
-                    self._derivatives[k] = solver.get_function(made)
+            for k in used:
+                if k not in self._derivatives:
+                    self._derivatives[k] = solver.get_function(_DERIVATIVES[k])
             self._solvers[key] = solver
         return self._solvers[key]
 
