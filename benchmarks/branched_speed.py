@@ -85,8 +85,8 @@ def main() -> None:
                          f"{r['status']} | {s} | {e} |")
     lines += ["", "In the search (`solve_families`, branched space, 4x4 / 3, one process, caches off; every outcome "
               "of the kind, failures included; the path families are the reflecting paths and their mirror pairs):",
-              "", "| tan(beta) | kind | families | mean time (s) | median time (s) | ratio of the means to the paths' |",
-              "|---|---|---|---|---|---|"]
+              "", "| tan(beta) | kind | families | mean time (s) | median time (s) "
+              "| ratio of the means to the paths' |", "|---|---|---|---|---|---|"]
     fams = generate_families(4, 3, space="branched")
     for t in ASPECTS:
         sc = Scene.from_aspect(t, 0.226, wall_friction=0.12)
