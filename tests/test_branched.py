@@ -153,6 +153,29 @@ def test_x_stays_the_unique_optimum_in_the_branched_space(aspect):
     assert g["below_best"] is False and g["grid_stress_ratio"] >= r.classes[0].stress_ratio - 1e-9
 
 
+def test_a_template_whose_bands_coincide_at_its_optimum_stands_for_the_merged_layout():
+    """double-half-x at tan(beta) = 1.0: the NLP ends where pairs of its bands coincide exactly, so the
+    layout at theta* does not rebuild (a repeated segment). The search once reported it as "the optimum is
+    not realizable" and retried it twice. Now the family stands for the merged layout: the EVALUATOR
+    finds that layout realizable with the NLP's e, which is the X's (CLOSED FORM of the X curve, whose
+    mechanism the merged layout is: its extra segments do not slide). The ranking compares that layout
+    (``layout_of``) with the others; at 4x4 / 3 it is an alias of the X."""
+    from sbopt.search.identity import layout_of
+    from sbopt.search.run import decide
+
+    sc = frictional(1.0)
+    fam = branched_family("double-half-x")
+    oc = decide(fam, sc)
+    assert oc.verdict == "solved" and oc.attempts == 1
+    cfg, ev = layout_of(oc.result)
+    assert oc.result.configuration is None and cfg is not None
+    assert ev.realizable
+    x_s = float(theory.x_stress_ratio(1.0, MU))
+    assert ev.stress_ratio == pytest.approx(x_s, rel=1e-8)
+    assert oc.result.stress_ratio == pytest.approx(x_s, rel=1e-8)
+    assert ev.stress_ratio == pytest.approx(ev.stress_ratio_energy, rel=1e-9)  # s_walls = 1 + e
+
+
 def test_at_aspect_one_a_branched_layout_is_below_the_x():
     """Found by this package (issue 13 expected the X to stay unique at tan(beta) = 1.0): the branched
     x-half-x reaches s = 1.58327 against the X's 1.58398 (CLOSED FORM of the X curve), every segment

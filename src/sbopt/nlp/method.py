@@ -447,7 +447,9 @@ class FamilySolver:
             notes.append("degenerate boundary solution: " + ", ".join(at_bound) + " at its bound "
                          "(a vertex ran into a corner or a cell vanished)")
         merged = None
-        if cfg is not None and not lean and not at_bound:
+        # also when the layout at theta* does not rebuild: bands that coincide exactly (a repeated
+        # segment) are refused by the arrangement, and the layout they stand for is the merged one
+        if not lean and not at_bound:
             bands = fam.bands(theta, box)
             merged = _merge_segments(bands, box.size * tol.merge)
             if len(merged) == sum(len(b) - 1 for b in bands):
@@ -472,6 +474,13 @@ class FamilySolver:
         if check is not None and check.realizable and success:
             if abs(check.dissipation - raw["e"]) > tol.agreement * max(1.0, abs(raw["e"])):
                 notes.append(f"the evaluator's e = {check.dissipation:.12g} differs from the NLP's")
+        if cfg is None and boundary is not None and success:
+            bev = boundary[1]
+            if bev.realizable and abs(bev.dissipation - raw["e"]) <= tol.agreement * max(1.0, abs(raw["e"])):
+                notes.append("the layout at theta* has coincident bands, so it stands for the merged layout, "
+                             "whose evaluation agrees with the NLP's e")
+            else:
+                boundary = None  # not the layout the NLP's optimum is: nothing is handed on
         return OptimizationResult(
             family=fam.name, label=fam.label(theta), status=raw["status"], success=success,
             iterations=raw["iterations"], time_s=raw["time"], theta=theta, angles=raw["angles"],

@@ -159,7 +159,14 @@ def resident_bytes() -> int:
 
 
 def _usable(res: OptimizationResult) -> bool:
-    return bool(res.success and res.check is not None and res.check.realizable)
+    """A successful NLP whose layout the evaluator finds realizable at ``theta*``; or, when that layout
+    does not rebuild because its bands coincide exactly, whose merged layout is realizable with the NLP's
+    ``e`` (``FamilySolver`` hands it on only then): the result stands for that layout."""
+    if not res.success:
+        return False
+    if res.check is not None:
+        return bool(res.check.realizable)
+    return res.configuration is None and res.boundary is not None and bool(res.boundary[1].realizable)
 
 
 def _attempt(family: Family, scene: Scene, theta0) -> tuple[OptimizationResult | None, str, str]:
