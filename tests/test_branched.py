@@ -176,6 +176,30 @@ def test_a_template_whose_bands_coincide_at_its_optimum_stands_for_the_merged_la
     assert ev.stress_ratio == pytest.approx(ev.stress_ratio_energy, rel=1e-9)  # s_walls = 1 + e
 
 
+def test_a_solver_reused_across_a_sweep_decides_as_a_fresh_one():
+    """A sweep keeps each family's compiled NLPs, whose independent rows were chosen at the scene where
+    they were made. double-half-x solved at tan(beta) = 0.5 and 0.7 first once ended at 1.0 on a degenerate
+    point the evaluator did not confirm (e = 0.7096); a fresh solver reaches the X. Now an unconfirmed
+    optimum of a reused problem is solved again with its rows chosen at this start, and the result equals
+    the FRESH SOLVER's (a second method) and the X's CLOSED FORM."""
+    from sbopt.nlp.method import realized
+    from sbopt.search.run import SEARCH_OPTIONS, SEARCH_ROUNDS
+
+    fam = branched_family("double-half-x")
+
+    def solver():
+        return FamilySolver(fam, options=SEARCH_OPTIONS, check_failed=False, rounds=SEARCH_ROUNDS)
+
+    swept = solver()
+    for t in (0.5, 0.7):
+        swept.solve(frictional(t))
+    res = swept.solve(frictional(1.0))
+    fresh = solver().solve(frictional(1.0))
+    assert realized(res) and realized(fresh)
+    assert res.stress_ratio == pytest.approx(fresh.stress_ratio, rel=1e-9)
+    assert res.stress_ratio == pytest.approx(float(theory.x_stress_ratio(1.0, MU)), rel=1e-8)
+
+
 def test_at_aspect_one_a_branched_layout_is_below_the_x():
     """Found by this package (issue 13 expected the X to stay unique at tan(beta) = 1.0): the branched
     x-half-x reaches s = 1.58327 against the X's 1.58398 (CLOSED FORM of the X curve), every segment

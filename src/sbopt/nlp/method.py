@@ -86,6 +86,15 @@ def _merge_segments(bands, tol):
     return [[tuple(p), tuple(q)] for p, q in out]
 
 
+def realized(res: OptimizationResult) -> bool:
+    """Does the evaluator confirm the layout ``res`` stands for: realizable at ``theta*``, or, when that
+    layout does not rebuild because bands coincide exactly, the merged layout handed on (``boundary``,
+    kept only when its ``e`` agrees with the NLP's)?"""
+    if res.check is not None:
+        return bool(res.check.realizable)
+    return res.configuration is None and res.boundary is not None and bool(res.boundary[1].realizable)
+
+
 class FamilySolver:
     """Solves one family for any scene; compiled NLPs are cached and reused across a sweep.
 
@@ -344,6 +353,12 @@ class FamilySolver:
                              f"successive restoration iterations, at iteration {raw['iterations']} (the cap "
                              "for such starts)")
         res = self._finish(scene, nlp, raw, reference, mech, notes, red, start=(th1, ev))
+        if res.success and not realized(res) and not nlp.built_at(x_start, p_ref):
+            # the same: an optimum the evaluator does not confirm, from a problem whose rows were chosen at
+            # another start or scene (a sweep reuses it). Solved again with them chosen here, the outcome is
+            # the one a fresh solver gives (measured: double-half-x at tan(beta) = 1 after 0.5 and 0.7)
+            nlp = self._nlp(reference, mech, x_start, p_ref, red, fresh=True)
+            res = self._finish(scene, nlp, run(nlp), reference, mech, notes, red, start=(th1, ev))
         if (hand_on and not ev.realizable and not res.success and res.check is not None and res.check.realizable
                 and res.topology_preserved):
             # the capped pass ended where the evaluator finds the layout realizable (it is checked there

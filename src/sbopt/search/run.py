@@ -55,6 +55,7 @@ from sbopt.evaluate import evaluate
 from sbopt.families.base import Family
 from sbopt.families.spec import family_from_spec, family_spec
 from sbopt.nlp import FamilySolver, OptimizationResult, cache
+from sbopt.nlp.method import realized
 from sbopt.resources import limit_blas_for_process, on_single_threaded_blas
 from sbopt.scene import Scene
 from sbopt.search.identity import keys as result_keys
@@ -159,14 +160,8 @@ def resident_bytes() -> int:
 
 
 def _usable(res: OptimizationResult) -> bool:
-    """A successful NLP whose layout the evaluator finds realizable at ``theta*``; or, when that layout
-    does not rebuild because its bands coincide exactly, whose merged layout is realizable with the NLP's
-    ``e`` (``FamilySolver`` hands it on only then): the result stands for that layout."""
-    if not res.success:
-        return False
-    if res.check is not None:
-        return bool(res.check.realizable)
-    return res.configuration is None and res.boundary is not None and bool(res.boundary[1].realizable)
+    """A successful NLP whose layout the evaluator confirms (:func:`sbopt.nlp.method.realized`)."""
+    return bool(res.success and realized(res))
 
 
 def _attempt(family: Family, scene: Scene, theta0) -> tuple[OptimizationResult | None, str, str]:
