@@ -21,6 +21,7 @@ from sbopt.evaluate import evaluate
 from sbopt.families import mirrored, reflecting_paths, x_pattern
 from sbopt.families.branched import branched_families
 from sbopt.nlp import FamilySolver, cache
+from sbopt.nlp.method import realized
 from sbopt.scene import Scene
 from sbopt.search.generate import generate_families
 from sbopt.search.run import solve_families
@@ -36,8 +37,12 @@ def run(fam, scene) -> dict:
     except RuntimeError as exc:
         return {"time_s": time.perf_counter() - t0, "status": f"no start ({str(exc)[:40]})", "ok": False}
     dt = time.perf_counter() - t0
-    ok = bool(res.success and res.check is not None and res.check.realizable)
-    err = abs(res.dissipation - evaluate(scene, fam.configuration(res.theta, scene.box)).dissipation) if ok else None
+    ok = bool(res.success and realized(res))
+    err = None
+    if ok:  # against the evaluator at the layout the result stands for (merged bands: the merged layout)
+        ev = (evaluate(scene, fam.configuration(res.theta, scene.box)) if res.configuration is not None
+              else res.boundary[1])
+        err = abs(res.dissipation - ev.dissipation)
     return {"time_s": dt, "status": res.status, "ok": ok, "s": res.stress_ratio if ok else None, "error": err,
             "n_params": fam.n_params}
 
