@@ -21,7 +21,6 @@ from sbopt.evaluate import evaluate
 from sbopt.families import mirrored, reflecting_paths, x_pattern
 from sbopt.families.branched import branched_families
 from sbopt.nlp import FamilySolver, cache
-from sbopt.nlp.method import realized
 from sbopt.scene import Scene
 from sbopt.search.generate import generate_families
 from sbopt.search.run import solve_families
@@ -37,7 +36,7 @@ def run(fam, scene) -> dict:
     except RuntimeError as exc:
         return {"time_s": time.perf_counter() - t0, "status": f"no start ({str(exc)[:40]})", "ok": False}
     dt = time.perf_counter() - t0
-    ok = bool(res.success and realized(res))
+    ok = bool(res.success and res.realized)
     err = None
     if ok:  # against the evaluator at the layout the result stands for (merged bands: the merged layout)
         ev = (evaluate(scene, fam.configuration(res.theta, scene.box)) if res.configuration is not None

@@ -174,6 +174,13 @@ def test_a_template_whose_bands_coincide_at_its_optimum_stands_for_the_merged_la
     assert ev.stress_ratio == pytest.approx(x_s, rel=1e-8)
     assert oc.result.stress_ratio == pytest.approx(x_s, rel=1e-8)
     assert ev.stress_ratio == pytest.approx(ev.stress_ratio_energy, rel=1e-9)  # s_walls = 1 + e
+    assert oc.result.to_dict()["realizable"] is True
+    # ranked on its own it is an entry itself, drawn from the merged layout's bands
+    r = rank(sc, families=[fam], grid=0, workers=1, progress=False)
+    entry = r.configurations[0]
+    assert entry.realizable and entry.stress_ratio == pytest.approx(x_s, rel=1e-8)
+    again = evaluate(sc, Configuration.from_bands(sc.box, entry.bands))
+    assert again.stress_ratio == pytest.approx(x_s, rel=1e-8)
 
 
 def test_a_solver_reused_across_a_sweep_decides_as_a_fresh_one():
@@ -182,7 +189,6 @@ def test_a_solver_reused_across_a_sweep_decides_as_a_fresh_one():
     point the evaluator did not confirm (e = 0.7096); a fresh solver reaches the X. Now an unconfirmed
     optimum of a reused problem is solved again with its rows chosen at this start, and the result equals
     the FRESH SOLVER's (a second method) and the X's CLOSED FORM."""
-    from sbopt.nlp.method import realized
     from sbopt.search.run import SEARCH_OPTIONS, SEARCH_ROUNDS
 
     fam = branched_family("double-half-x")
@@ -195,7 +201,7 @@ def test_a_solver_reused_across_a_sweep_decides_as_a_fresh_one():
         swept.solve(frictional(t))
     res = swept.solve(frictional(1.0))
     fresh = solver().solve(frictional(1.0))
-    assert realized(res) and realized(fresh)
+    assert res.realized and fresh.realized
     assert res.stress_ratio == pytest.approx(fresh.stress_ratio, rel=1e-9)
     assert res.stress_ratio == pytest.approx(float(theory.x_stress_ratio(1.0, MU)), rel=1e-8)
 

@@ -430,7 +430,7 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
             family=fam.name, spec=family_spec(fam), label=fam.label(res.theta) if fam.kind != "layout-lp" else fam.name,
             params=tuple(float(t) for t in res.theta), angles_deg=tuple(float(np.degrees(a)) for a in res.angles),
             dissipation=float(res.dissipation), stress_ratio=float(res.stress_ratio),
-            realizable=bool(res.check.realizable), class_id=class_of[i], degenerate=res.degenerate,
+            realizable=res.realized, class_id=class_of[i], degenerate=res.degenerate,
             nlp=_nlp_summary(fam, res, base_e, rtol, atol),
             aliases=tuple(aliases[i]), flat_params=flat.get(i, ()), bands=_bands(res),
         )

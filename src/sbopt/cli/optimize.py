@@ -83,6 +83,11 @@ def _free_vertex(b: int, i: int, v, final) -> dict:
 def _consistent(res, scene) -> str | None:
     """Why the solver's numbers contradict the evaluator's at the same vertices, or None."""
     chk = res.check
+    if chk is None and res.realized:
+        bcfg, bev = res.boundary
+        return (f"the optimised layout's bands coincide exactly: it merged into a layout of {len(bcfg.domains)} "
+                f"domains and {len(bcfg.segments)} segments (e = {bev.dissipation:.10g}, as the solver's); "
+                "start from that layout")
     if chk is None or not chk.realizable or chk.dissipation is None:
         return "the evaluator finds the optimised layout not realizable"
     e_s, e_c = res.dissipation, chk.dissipation

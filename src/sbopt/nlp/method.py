@@ -86,15 +86,6 @@ def _merge_segments(bands, tol):
     return [[tuple(p), tuple(q)] for p, q in out]
 
 
-def realized(res: OptimizationResult) -> bool:
-    """Does the evaluator confirm the layout ``res`` stands for: realizable at ``theta*``, or, when that
-    layout does not rebuild because bands coincide exactly, the merged layout handed on (``boundary``,
-    kept only when its ``e`` agrees with the NLP's)?"""
-    if res.check is not None:
-        return bool(res.check.realizable)
-    return res.configuration is None and res.boundary is not None and bool(res.boundary[1].realizable)
-
-
 class FamilySolver:
     """Solves one family for any scene; compiled NLPs are cached and reused across a sweep.
 
@@ -290,7 +281,7 @@ class FamilySolver:
         except (ConfigurationError, RuntimeError) as exc:
             return replace(res, notes=res.notes + (f"symmetry-breaking check not possible ({exc})",),
                            symmetry_check="failed")
-        usable = cand is not None and cand.success and cand.check is not None and cand.check.realizable
+        usable = cand is not None and cand.success and cand.realized
         if usable and cand.dissipation < res.dissipation - tol:
             return replace(cand, symmetry_check="broken", notes=cand.notes + (
                 f"symmetry broken: the optimum on the fixed points of {', '.join(red.transforms)} has "
@@ -343,7 +334,10 @@ class FamilySolver:
             # reused from another start: its independent equalities were chosen there, and a row dropped
             # as dependent there is violated here. Choose them at this start and solve again.
             nlp = self._nlp(reference, mech, x_start, p_ref, red, fresh=True)
-            raw = run(nlp)
+            first, raw = raw, run(nlp)
+            raw = dict(raw, iterations=first["iterations"] + raw["iterations"], time=first["time"] + raw["time"])
+            notes.append("the reused NLP violated a dropped dependent row; solved again with the rows chosen at "
+                         "this start (the work of both solves is reported)")
         if not ev.realizable and raw["status"] == "Maximum_Iterations_Exceeded":
             if raw["iterations"] >= UNREALIZABLE_START_ITER:
                 notes.append(f"the start is not realizable and the NLP did not converge in "
@@ -353,12 +347,16 @@ class FamilySolver:
                              f"successive restoration iterations, at iteration {raw['iterations']} (the cap "
                              "for such starts)")
         res = self._finish(scene, nlp, raw, reference, mech, notes, red, start=(th1, ev))
-        if res.success and not realized(res) and not nlp.built_at(x_start, p_ref):
+        if res.success and not res.realized and not nlp.built_at(x_start, p_ref):
             # the same: an optimum the evaluator does not confirm, from a problem whose rows were chosen at
             # another start or scene (a sweep reuses it). Solved again with them chosen here, the outcome is
             # the one a fresh solver gives (measured: double-half-x at tan(beta) = 1 after 0.5 and 0.7)
             nlp = self._nlp(reference, mech, x_start, p_ref, red, fresh=True)
-            res = self._finish(scene, nlp, run(nlp), reference, mech, notes, red, start=(th1, ev))
+            again = run(nlp)
+            again = dict(again, iterations=raw["iterations"] + again["iterations"], time=raw["time"] + again["time"])
+            notes.append(f"the reused NLP's optimum (e = {res.dissipation:.12g}) was not confirmed by the evaluator; "
+                         "solved again with the rows chosen at this start (the work of both solves is reported)")
+            res = self._finish(scene, nlp, again, reference, mech, notes, red, start=(th1, ev))
         if (hand_on and not ev.realizable and not res.success and res.check is not None and res.check.realizable
                 and res.topology_preserved):
             # the capped pass ended where the evaluator finds the layout realizable (it is checked there
@@ -489,13 +487,14 @@ class FamilySolver:
         if check is not None and check.realizable and success:
             if abs(check.dissipation - raw["e"]) > tol.agreement * max(1.0, abs(raw["e"])):
                 notes.append(f"the evaluator's e = {check.dissipation:.12g} differs from the NLP's")
-        if cfg is None and boundary is not None and success:
+        if cfg is None and merged is not None and boundary is not None and success:
             bev = boundary[1]
             if bev.realizable and abs(bev.dissipation - raw["e"]) <= tol.agreement * max(1.0, abs(raw["e"])):
                 notes.append("the layout at theta* has coincident bands, so it stands for the merged layout, "
                              "whose evaluation agrees with the NLP's e")
             else:
                 boundary = None  # not the layout the NLP's optimum is: nothing is handed on
+                notes.append("the merged layout is not handed on: it is not realizable with the NLP's e")
         return OptimizationResult(
             family=fam.name, label=fam.label(theta), status=raw["status"], success=success,
             iterations=raw["iterations"], time_s=raw["time"], theta=theta, angles=raw["angles"],

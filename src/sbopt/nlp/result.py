@@ -46,6 +46,15 @@ class OptimizationResult:
     reference: Configuration | None = field(repr=False, default=None)
     mechanism: Mechanism | None = field(repr=False, default=None)
 
+    @property
+    def realized(self) -> bool:
+        """Does the evaluator confirm the layout this result stands for: realizable at ``theta*``, or, when
+        that layout does not rebuild because bands coincide exactly (``configuration`` None), the merged
+        layout handed on in ``boundary`` (kept only when its ``e`` agrees with the NLP's)?"""
+        if self.check is not None:
+            return bool(self.check.realizable)
+        return self.configuration is None and self.boundary is not None and bool(self.boundary[1].realizable)
+
     def value(self, name: str) -> np.ndarray:
         """``theta``, ``v`` (domain velocities, x/y interleaved), ``N``, ``Nc``, ``T``, ``slip``, ``angles``."""
         if name not in self.values:
@@ -67,7 +76,7 @@ class OptimizationResult:
             "stress_ratio_walls": self.stress_ratio_walls,
             "nlp": {"variables": self.n_vars, "constraints": self.n_cons},
             "symmetry": {"transforms": list(self.symmetry), "check": self.symmetry_check},
-            "realizable": bool(self.check.realizable) if self.check is not None else False,
+            "realizable": self.realized,
             "topology_preserved": self.topology_preserved,
             "degenerate": self.degenerate,
             "notes": list(self.notes),

@@ -55,7 +55,6 @@ from sbopt.evaluate import evaluate
 from sbopt.families.base import Family
 from sbopt.families.spec import family_from_spec, family_spec
 from sbopt.nlp import FamilySolver, OptimizationResult, cache
-from sbopt.nlp.method import realized
 from sbopt.resources import limit_blas_for_process, on_single_threaded_blas
 from sbopt.scene import Scene
 from sbopt.search.identity import keys as result_keys
@@ -160,8 +159,8 @@ def resident_bytes() -> int:
 
 
 def _usable(res: OptimizationResult) -> bool:
-    """A successful NLP whose layout the evaluator confirms (:func:`sbopt.nlp.method.realized`)."""
-    return bool(res.success and realized(res))
+    """A successful NLP whose layout the evaluator confirms (:attr:`OptimizationResult.realized`)."""
+    return bool(res.success and res.realized)
 
 
 def _attempt(family: Family, scene: Scene, theta0) -> tuple[OptimizationResult | None, str, str]:
