@@ -358,3 +358,30 @@ def test_a_mirror_pair_whose_first_face_fails_is_decided_from_its_face_of_least_
     check = evaluate(sc, fam.configuration(oc.result.theta, sc.box))
     assert check.realizable
     assert oc.result.dissipation == pytest.approx(check.dissipation, rel=1e-8)
+
+
+def test_a_mirror_pair_is_started_at_its_base_patterns_optimum(monkeypatch):
+    """At tan(beta) = 2 (mu = 0.2176) the default start and the two random retries of
+    `path BL-R-T-L-BR + mirror` all fail; started at its base pattern's optimum (the pair has the base's
+    parameters) it is decided at its second start. Checked by the EVALUATOR at the optimum (realizable), the
+    ENERGY IDENTITY s_walls = 1 + e, and the paper's lower bound s >= s_min(mu) (CLOSED FORM)."""
+    import sbopt.search.run as run
+
+    sc = Scene.from_aspect(2.0, mu=0.2176)
+    fam = {f.name: f for f in generate_families(4, 3)}["path BL-R-T-L-BR + mirror"]
+    monkeypatch.setattr(run, "BASE_START", False)
+    run.clear_solvers()
+    assert run._decide(fam, sc, 2, 0).verdict == "solver_failed"
+    monkeypatch.setattr(run, "BASE_START", True)
+    run.clear_solvers()
+    oc = run._decide(fam, sc, 2, 0)
+    assert oc.verdict == "solved" and oc.attempts == 2
+    res = oc.result
+    assert res.check.realizable
+    assert res.check.dissipation == pytest.approx(res.dissipation, rel=1e-7)
+    assert res.stress_ratio_walls == pytest.approx(1.0 + res.dissipation, rel=1e-7)
+    assert res.stress_ratio >= float(theory.stress_ratio_min(0.2176)) - 1e-9
+    # the start it came from lies inside the bounds by the inset, whatever the base's optimum
+    start = run._base_optimum(fam, sc, 2, 0, True)
+    assert np.all(start >= np.asarray(fam.lower) + run.BASE_START_INSET - 1e-15)
+    assert np.all(start <= np.asarray(fam.upper) - run.BASE_START_INSET + 1e-15)

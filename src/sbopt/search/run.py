@@ -12,7 +12,8 @@ For each family, in this order (the first that applies decides):
 5. Otherwise up to ``retries`` further starts (:meth:`sbopt.families.base.Family.retry_theta`: random
    points of the family, or near its start when the family says so), drawn with a seed
    fixed by ``seed`` and the family's name (so the outcome does not depend on the worker or the
-   order), each solved the same way; the first that succeeds counts. When none does, the outcome is
+   order), each solved the same way; the first that succeeds counts. A mirror pair's first retry is
+   its base pattern's optimum instead, when the base is solved (:data:`BASE_START`). When none does, the outcome is
    ``"solver_failed"`` with the reason and IPOPT's status of every attempt: a family the
    search could not decide, not a proof that it is not realizable.
 
@@ -37,6 +38,7 @@ every worker (:func:`sbopt.resources.single_threaded_blas`, where the measuremen
 from __future__ import annotations
 
 import dataclasses
+import json
 import logging
 import math
 import os
@@ -44,6 +46,7 @@ import pickle
 import sys
 import time
 import zlib
+from collections import OrderedDict
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import Sequence
@@ -127,6 +130,7 @@ def clear_solvers(replace: dict[str, FamilySolver] | None = None) -> None:
     their place (a test's own solvers)."""
     _SOLVERS.clear()
     _BASELINE.clear()
+    _BASE_OPTIMA.clear()
     _SOLVERS.update(replace or {})
 
 
@@ -207,7 +211,61 @@ def _evaluated_multiple(family: Family, scene: Scene, base: tuple[int, int, int]
         configuration=cfg, notes=(note,))
 
 
+#: A mirror pair whose default start fails is started next at its base pattern's optimum (when the base is
+#: solved) instead of its first random retry, each parameter kept at least ``BASE_START_INSET`` inside its
+#: bounds (a base optimum with a vertex in a corner makes a pair with slivers there). Measured, frictionless
+#: walls (mu = 0.2176), serial CPU, against random retries only: 8x8 / 6 at tan(beta) = 0.6 decides 6 more
+#: families (7 gained, 1 lost: solver_failed 58 -> 52) for 48.5 -> 49.2 s; 4x4 / 3 at 0.5, 0.6, 0.9, 1.2, 2.0 decides 0, 0, 1,
+#: 1, 2 more in less time (2.59 -> 2.50, 2.63 -> 2.38, 2.31 -> 2.15, 2.97 -> 2.38, 2.67 -> 2.07 s); with
+#: frictional walls at 4x4 / 3 the same outcomes. An inset of 0 decided one more at 8x8 / 6 but cost 0.4 s
+#: at 4x4 / 3 (0.6); 0.01, 0.9 s more there (docs/ranking.md, "Session 14").
+BASE_START = True
+BASE_START_INSET = 0.03
+
+#: Base patterns' optima found in this process: key -> parameters (None: not solved), most recent last.
+_BASE_OPTIMA: "OrderedDict[tuple, np.ndarray | None]" = OrderedDict()
+_BASE_OPTIMA_MAX = 4096
+
+
+def _base_key(family: Family, scene: Scene, retries: int, seed: int, screen: bool) -> tuple:
+    return family.name, json.dumps(scene.to_dict(), sort_keys=True), int(retries), int(seed), bool(screen)
+
+
+def _remember(family: Family, scene: Scene, retries: int, seed: int, screen: bool, oc: "Outcome") -> None:
+    """Keep a reflecting path's optimum (what its mirror pair may start from)."""
+    if family.kind == "path":
+        theta = np.asarray(oc.result.theta, float) if oc.verdict == "solved" and oc.result is not None else None
+        _BASE_OPTIMA[_base_key(family, scene, retries, seed, screen)] = theta
+        while len(_BASE_OPTIMA) > _BASE_OPTIMA_MAX:
+            _BASE_OPTIMA.popitem(last=False)
+
+
+def _base_optimum(family: Family, scene: Scene, retries: int, seed: int, screen: bool) -> np.ndarray | None:
+    """The start of a mirror pair at its base pattern's optimum in ``scene`` (a mirror pair has the base's
+    parameters), moved ``BASE_START_INSET`` inside the bounds; None when the family is not a mirror pair or
+    its base is not solved. The base's outcome is the one this process found, else :func:`decide`'s (read
+    from the outcome cache when stored, else computed and stored), so the pair's outcome does not depend
+    on which worker decided the base."""
+    base = dict(family.meta).get("base") if family.kind == "mirrored" else None
+    if base is None or base.n_params != family.n_params:
+        return None
+    key = _base_key(base, scene, retries, seed, screen)
+    if key not in _BASE_OPTIMA:
+        _remember(base, scene, retries, seed, screen, decide(base, scene, retries, seed, screen))
+    theta = _BASE_OPTIMA.get(key)
+    if theta is None:
+        return None
+    lo, hi = np.asarray(family.lower, float), np.asarray(family.upper, float)
+    return np.clip(theta, np.minimum(lo + BASE_START_INSET, hi), np.maximum(hi - BASE_START_INSET, lo))
+
+
 def _decide(family: Family, scene: Scene, retries: int, seed: int, screen: bool = True) -> Outcome:
+    oc = _decide_once(family, scene, retries, seed, screen)
+    _remember(family, scene, retries, seed, screen, oc)
+    return oc
+
+
+def _decide_once(family: Family, scene: Scene, retries: int, seed: int, screen: bool = True) -> Outcome:
     t0 = time.perf_counter()
     why = topology_verdict(family) if screen else None
     if why:
@@ -228,14 +286,22 @@ def _decide(family: Family, scene: Scene, retries: int, seed: int, screen: bool 
                            time_s=time.perf_counter() - t0, result=res, keys=keys)
     rng = np.random.default_rng([seed, zlib.crc32(family.name.encode())])
     starts = [None] + ([family.retry_theta(rng) for _ in range(retries)] if family.n_params else [])
-    best, reasons, statuses = None, [], []
-    for k, th0 in enumerate(starts):
-        best, why, status = _attempt(family, scene, th0)
+    best, reasons, statuses, based = None, [], [], False
+    k = 0
+    while k < len(starts):
+        best, why, status = _attempt(family, scene, starts[k])
         statuses.append(status)
         if best is not None:
             break  # the first usable start decides; the retries exist for failures
-        reasons.append(f"start {k + 1}: {why}")
+        where = " (the base pattern's optimum)" if k == 1 and based else ""
+        reasons.append(f"start {k + 1}{where}: {why}")
         log.info("%s: %s (%s)", family.name, why, status)
+        if k == 0 and retries and BASE_START:
+            theta = _base_optimum(family, scene, retries, seed, screen)
+            based = theta is not None
+            if based:
+                starts[1:2] = [theta]
+        k += 1
     if best is None:
         dt = time.perf_counter() - t0
         return Outcome(family.name, "solver_failed", "; ".join(reasons), "; ".join(statuses), len(starts), dt)
