@@ -362,8 +362,8 @@ def test_a_mirror_pair_whose_first_face_fails_is_decided_from_its_face_of_least_
 
 def test_a_mirror_pair_is_started_at_its_base_patterns_optimum(monkeypatch):
     """At tan(beta) = 2 (mu = 0.2176) the default start and the two random retries of
-    `path BL-R-T-L-BR + mirror` all fail; started at its base pattern's optimum (the pair has the base's
-    parameters) it is decided at its second start. Checked by the EVALUATOR at the optimum (realizable), the
+    `path BL-R-T-L-BR + mirror` all fail; started first at its base pattern's optimum (the pair has the
+    base's parameters) it is decided there. Checked by the EVALUATOR at the optimum (realizable), the
     ENERGY IDENTITY s_walls = 1 + e, and the paper's lower bound s >= s_min(mu) (CLOSED FORM)."""
     import sbopt.search.run as run
 
@@ -375,7 +375,7 @@ def test_a_mirror_pair_is_started_at_its_base_patterns_optimum(monkeypatch):
     monkeypatch.setattr(run, "BASE_START", True)
     run.clear_solvers()
     oc = run._decide(fam, sc, 2, 0)
-    assert oc.verdict == "solved" and oc.attempts == 2
+    assert oc.verdict == "solved" and oc.attempts == 1
     res = oc.result
     assert res.check.realizable
     assert res.check.dissipation == pytest.approx(res.dissipation, rel=1e-7)

@@ -12,8 +12,8 @@ For each family, in this order (the first that applies decides):
 5. Otherwise up to ``retries`` further starts (:meth:`sbopt.families.base.Family.retry_theta`: random
    points of the family, or near its start when the family says so), drawn with a seed
    fixed by ``seed`` and the family's name (so the outcome does not depend on the worker or the
-   order), each solved the same way; the first that succeeds counts. A mirror pair's first retry is
-   its base pattern's optimum instead, when the base is solved (:data:`BASE_START`). When none does, the outcome is
+   order), each solved the same way; the first that succeeds counts. A mirror pair whose base pattern
+   is solved starts at the base's optimum first (:data:`BASE_START`), then at its default start. When none does, the outcome is
    ``"solver_failed"`` with the reason and IPOPT's status of every attempt: a family the
    search could not decide, not a proof that it is not realizable.
 
@@ -211,14 +211,12 @@ def _evaluated_multiple(family: Family, scene: Scene, base: tuple[int, int, int]
         configuration=cfg, notes=(note,))
 
 
-#: A mirror pair whose default start fails is started next at its base pattern's optimum (when the base is
-#: solved) instead of its first random retry, each parameter kept at least ``BASE_START_INSET`` inside its
-#: bounds (a base optimum with a vertex in a corner makes a pair with slivers there). Measured, frictionless
-#: walls (mu = 0.2176), serial CPU, against random retries only: 8x8 / 6 at tan(beta) = 0.6 decides 6 more
-#: families (7 gained, 1 lost: solver_failed 58 -> 52) for 48.5 -> 49.2 s; 4x4 / 3 at 0.5, 0.6, 0.9, 1.2, 2.0 decides 0, 0, 1,
-#: 1, 2 more in less time (2.59 -> 2.50, 2.63 -> 2.38, 2.31 -> 2.15, 2.97 -> 2.38, 2.67 -> 2.07 s); with
-#: frictional walls at 4x4 / 3 the same outcomes. An inset of 0 decided one more at 8x8 / 6 but cost 0.4 s
-#: at 4x4 / 3 (0.6); 0.01, 0.9 s more there (docs/ranking.md, "Session 14").
+#: A mirror pair whose base pattern is solved starts at the base's optimum, each parameter kept at least
+#: ``BASE_START_INSET`` inside its bounds (a base optimum with a vertex in a corner makes a pair with
+#: slivers there), then at its default start, then at the random retries but the last. At 8x8 / 6
+#: (tan(beta) = 0.6, mu = 0.2176) 12 of the 27 failing mirror pairs with a solved base were realizable at its
+#: optimum: families lost to the solver. Measured against the default start and random retries only, and
+#: against the base's optimum as the first retry instead (docs/ranking.md, "Session 14").
 BASE_START = True
 BASE_START_INSET = 0.03
 
@@ -285,23 +283,20 @@ def _decide_once(family: Family, scene: Scene, retries: int, seed: int, screen: 
             return Outcome(family.name, "solved", status=res.status, attempts=1,
                            time_s=time.perf_counter() - t0, result=res, keys=keys)
     rng = np.random.default_rng([seed, zlib.crc32(family.name.encode())])
-    starts = [None] + ([family.retry_theta(rng) for _ in range(retries)] if family.n_params else [])
-    best, reasons, statuses, based = None, [], [], False
-    k = 0
-    while k < len(starts):
-        best, why, status = _attempt(family, scene, starts[k])
+    retry = [family.retry_theta(rng) for _ in range(retries)] if family.n_params else []
+    based = _base_optimum(family, scene, retries, seed, screen) if retries and BASE_START else None
+    # a mirror pair with a solved base: its base's optimum first, then its default start, then the retries
+    # but the last (the same number of starts)
+    starts = [None] + retry if based is None else [based, None] + retry[:-1]
+    best, reasons, statuses = None, [], []
+    for k, th0 in enumerate(starts):
+        best, why, status = _attempt(family, scene, th0)
         statuses.append(status)
         if best is not None:
             break  # the first usable start decides; the retries exist for failures
-        where = " (the base pattern's optimum)" if k == 1 and based else ""
+        where = " (the base pattern's optimum)" if k == 0 and based is not None else ""
         reasons.append(f"start {k + 1}{where}: {why}")
         log.info("%s: %s (%s)", family.name, why, status)
-        if k == 0 and retries and BASE_START:
-            theta = _base_optimum(family, scene, retries, seed, screen)
-            based = theta is not None
-            if based:
-                starts[1:2] = [theta]
-        k += 1
     if best is None:
         dt = time.perf_counter() - t0
         return Outcome(family.name, "solver_failed", "; ".join(reasons), "; ".join(statuses), len(starts), dt)
