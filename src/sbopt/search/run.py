@@ -12,8 +12,9 @@ For each family, in this order (the first that applies decides):
 5. Otherwise up to ``retries`` further starts (:meth:`sbopt.families.base.Family.retry_theta`: random
    points of the family, or near its start when the family says so), drawn with a seed
    fixed by ``seed`` and the family's name (so the outcome does not depend on the worker or the
-   order), each solved the same way; the first that succeeds counts. A mirror pair whose base pattern
-   is solved starts at the base's optimum first (:data:`BASE_START`), then at its default start. When none does, the outcome is
+   order), each solved the same way; the first that succeeds counts. With ``retries > 0``, a mirror
+   pair whose base pattern is solved starts at the base's optimum first (:data:`BASE_START`), then at
+   its default start, then at the retries but the last. When none does, the outcome is
    ``"solver_failed"`` with the reason and IPOPT's status of every attempt: a family the
    search could not decide, not a proof that it is not realizable.
 
