@@ -31,8 +31,9 @@ def add_parser(sub):
     r.add_argument("--workers", type=integer("--workers", low=1), default=None,
                    help="processes, >= 1 (default: all cores; 1: serial)")
     r.add_argument("--retries", type=integer("--retries", low=0), default=2,
-                   help="further starts for a family whose NLP fails (default 2): seeded random ones; a mirror "
-                        "pair whose base pattern is solved starts at the base's optimum, the first of them")
+                   help="further starts for a family whose NLP fails (default 2), seeded random ones; a mirror "
+                        "pair whose base pattern is solved starts at the base's optimum instead, then at its default "
+                        "start, then at these but the last")
     r.add_argument("--seed", type=integer("--seed", low=0), default=0, help="seed of those starts (default 0)")
     r.add_argument("--no-cache", action="store_true",
                    help="neither read nor write the cache of compiled NLPs and family outcomes")

@@ -28,7 +28,7 @@ def x_pattern() -> Family:
                   symmetries=tuple(Symmetry(g, (), ()) for g in ("mirror_x", "mirror_y", "half_turn")))
 
 
-def _coincides(family: Family, theta) -> bool:
+def coincides_with_mirror(family: Family, theta) -> bool:
     """Does a segment of the pattern at ``theta`` coincide with a segment of its mirror image?"""
     bands = family.build(list(theta), 1.0, 1.0)
     segs = set()
@@ -55,7 +55,7 @@ def _distinct_start(family: Family) -> np.ndarray:
             yield family.random_theta(rng)
 
     for th in candidates():
-        if not _coincides(family, th):
+        if not coincides_with_mirror(family, th):
             return th
     return theta0  # the screen then reports that the start makes no layout
 

@@ -57,6 +57,7 @@ import numpy as np
 from sbopt.arrangement import ConfigurationError
 from sbopt.evaluate import evaluate
 from sbopt.families.base import Family
+from sbopt.families.basic import coincides_with_mirror
 from sbopt.families.spec import family_from_spec, family_spec
 from sbopt.nlp import FamilySolver, OptimizationResult, cache
 from sbopt.resources import limit_blas_for_process, on_single_threaded_blas
@@ -227,7 +228,11 @@ _BASE_OPTIMA_MAX = 4096
 
 
 def _base_key(family: Family, scene: Scene, retries: int, seed: int, screen: bool) -> tuple:
-    return family.name, json.dumps(scene.to_dict(), sort_keys=True), int(retries), int(seed), bool(screen)
+    try:
+        name = json.dumps(family_spec(family), sort_keys=True)  # the family itself, as the outcome cache keys it
+    except Exception:  # noqa: BLE001 - no plain-data form: its name
+        name = family.name
+    return name, json.dumps(scene.to_dict(), sort_keys=True), int(retries), int(seed), bool(screen)
 
 
 def _remember(family: Family, scene: Scene, retries: int, seed: int, screen: bool, oc: "Outcome") -> None:
@@ -246,16 +251,22 @@ def _base_optimum(family: Family, scene: Scene, retries: int, seed: int, screen:
     from the outcome cache when stored, else computed and stored), so the pair's outcome does not depend
     on which worker decided the base."""
     base = dict(family.meta).get("base") if family.kind == "mirrored" else None
-    if base is None or base.n_params != family.n_params:
+    if base is None or not family.n_params or base.n_params != family.n_params:
         return None
     key = _base_key(base, scene, retries, seed, screen)
     if key not in _BASE_OPTIMA:
-        _remember(base, scene, retries, seed, screen, decide(base, scene, retries, seed, screen))
+        try:
+            _remember(base, scene, retries, seed, screen, decide(base, scene, retries, seed, screen))
+        except (RuntimeError, ConfigurationError) as exc:  # the pair then starts as without its base
+            log.warning("%s: its base pattern could not be decided (%s); no start at its optimum", family.name, exc)
+            return None
     theta = _BASE_OPTIMA.get(key)
     if theta is None:
         return None
     lo, hi = np.asarray(family.lower, float), np.asarray(family.upper, float)
-    return np.clip(theta, np.minimum(lo + BASE_START_INSET, hi), np.maximum(hi - BASE_START_INSET, lo))
+    theta = np.clip(theta, np.minimum(lo + BASE_START_INSET, hi), np.maximum(hi - BASE_START_INSET, lo))
+    # a base optimum that is its own mirror image (a symmetric Lambda) makes no pair layout: no such start
+    return None if coincides_with_mirror(base, theta) else theta
 
 
 def _decide(family: Family, scene: Scene, retries: int, seed: int, screen: bool = True) -> Outcome:
@@ -345,7 +356,11 @@ def decide(family: Family, scene: Scene, retries: int = DEFAULT_RETRIES, seed: i
 
 
 def _solve_and_keep(family: Family, scene: Scene, retries: int, seed: int, screen: bool, key: str | None) -> Outcome:
-    """A family whose stored outcome was looked for already (a miss): solved, then stored under ``key``."""
+    """A family whose stored outcome was looked for already (a miss): solved, then stored under ``key``. It
+    is looked for once more first: a mirror pair decided in the meantime may have stored its base's."""
+    oc = cache.fetch(key, _decoder(family))
+    if oc is not None:
+        return oc
     oc = _decide(family, scene, retries, seed, screen)
     cache.keep(key, oc, _encode)
     return oc
