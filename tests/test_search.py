@@ -385,3 +385,21 @@ def test_a_mirror_pair_is_started_at_its_base_patterns_optimum(monkeypatch):
     start = run._base_optimum(fam, sc, 2, 0, True)
     assert np.all(start >= np.asarray(fam.lower) + run.BASE_START_INSET - 1e-15)
     assert np.all(start <= np.asarray(fam.upper) - run.BASE_START_INSET + 1e-15)
+
+
+def test_no_base_start_where_the_base_optimum_is_its_own_mirror_image():
+    """The Lambda `path BL-T-BR` has its apex at t = 1/2 at its optimum (the box's mirror symmetry: the
+    family's e is even about t = 1/2, a DERIVATION, and the optimum is unique), so with its mirror image it
+    makes no layout there: the pair gets no start at its base's optimum, and its starts are the default
+    one and the seeded retries."""
+    import sbopt.search.run as run
+    from sbopt.families import mirrored
+
+    sc = Scene.from_aspect(0.6, mu=0.2176)
+    lam = path_family(("top",), "BL", "BR")
+    base = run.decide(lam, sc, 2, 0)
+    assert base.verdict == "solved" and base.result.theta[0] == pytest.approx(0.5, abs=1e-6)
+    pair = mirrored(lam)
+    assert run._base_optimum(pair, sc, 2, 0, True) is None
+    oc = run._decide(pair, sc, 2, 0)
+    assert "base pattern" not in oc.reason
