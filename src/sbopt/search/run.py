@@ -22,9 +22,9 @@ Successful families come back as ``"solved"``; the ranking then calls each ``"op
 its optimum is a layout that another family already reached, ``"alias"``.
 
 Outcomes are kept in the on-disk cache (:mod:`sbopt.nlp.cache`; key: the family's plain-data form,
-the scene, ``retries``, ``seed``, ``screen`` and the search's IPOPT options): a family whose outcome
-a run with the same inputs stored is read back (``Outcome.cached``), not solved, and a ranking
-whose every outcome is stored starts no worker. Each solved outcome carries the keys the ranking
+the scene, ``retries``, ``seed``, ``screen``, the search's IPOPT options and the mirror pairs' base start):
+a family whose outcome a run with the same inputs stored is read back (``Outcome.cached``), not solved,
+and a ranking whose every outcome is stored starts no worker. Each solved outcome carries the keys the ranking
 compares layouts and mechanisms by (:mod:`sbopt.search.identity`), computed where it was solved.
 
 Parallel runs (``workers > 1``) use a process pool; each task rebuilds its family from its plain
@@ -330,7 +330,7 @@ def _outcome_key(family: Family, scene: Scene, retries: int, seed: int, screen: 
     except Exception:  # noqa: BLE001 - a user's layout: not cached
         return None
     return cache.key_of(OUTCOME_FORM, spec, scene.to_dict(), int(retries), int(seed), bool(screen),
-                        sorted(SEARCH_OPTIONS.items()), SEARCH_ROUNDS)
+                        sorted(SEARCH_OPTIONS.items()), SEARCH_ROUNDS, bool(BASE_START), float(BASE_START_INSET))
 
 
 def _decoder(family: Family):
