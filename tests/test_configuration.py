@@ -149,3 +149,22 @@ def test_isomorphism_agrees_with_a_full_search():
     assert any(verdicts) and not all(verdicts)
     assert cfgs[0]._labels() == cfgs[1]._labels()  # the fast path is taken for a moved layout ...
     assert cfgs[0]._labels() != cfgs[-1]._labels()  # ... VF2 for its mirror image
+
+
+def test_canonical_keys_kept_per_process_equal_fresh_ones():
+    """The per-process memo of canonical keys returns what hashing the labelled graph again gives (the
+    uncached computation is the second method), for plain and skeleton keys, and a mirror image, whose
+    labels differ, is hashed on its own and still shares the key."""
+    from sbopt import configuration as C
+    from sbopt.scene import Box
+
+    box = Box(1.0, 0.6)
+    cfg = C.Configuration.from_bands(box, [[(0.0, 0.0), (0.3, 0.6), (0.7, 0.0), (1.0, 0.6)]])
+    img = C.Configuration.from_bands(box, [[(1.0, 0.0), (0.7, 0.6), (0.3, 0.0), (0.0, 0.6)]])
+    sliding = [True] * len(cfg.segments)
+    C._KEYS.clear()
+    first = (cfg.canonical_key(), cfg.canonical_key(sliding=sliding), cfg.canonical_key(symmetric=False))
+    again = (cfg.canonical_key(), cfg.canonical_key(sliding=sliding), cfg.canonical_key(symmetric=False))
+    fresh = (cfg._canonical_key(True, None), cfg._canonical_key(True, sliding), cfg._canonical_key(False, None))
+    assert first == again == fresh
+    assert img.canonical_key() == first[0]

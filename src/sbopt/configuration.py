@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections import OrderedDict
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any, Mapping, Sequence
@@ -52,6 +53,10 @@ __all__ = [
 ]
 
 SCHEMA = "sbopt.configuration/1"
+
+#: Canonical keys computed in this process, by the labels they are a function of (most recent last).
+_KEYS: "OrderedDict[tuple, str]" = OrderedDict()
+_KEYS_MAX = 16384
 
 
 @dataclass(frozen=True)
@@ -270,6 +275,21 @@ class Configuration:
         non-sliding segments counts once). A branched layout whose extra segments do not slide
         then has the key of the layout it moves like (the X with lenses that do not slide: the X).
         """
+        # the key is a function of these labels only (numbered as here): kept per process, so the same
+        # topology met again (a family's optimum in the next scene of a sweep) is not hashed again
+        memo = (bool(symmetric), None if sliding is None else tuple(bool(x) for x in sliding),
+                tuple(tuple(d.walls) for d in self.domains), tuple((s.a, s.b, s.slope_sign) for s in self.segments))
+        known = _KEYS.get(memo)
+        if known is not None:
+            _KEYS.move_to_end(memo)
+            return known
+        key = self._canonical_key(symmetric, sliding)
+        _KEYS[memo] = key
+        while len(_KEYS) > _KEYS_MAX:
+            _KEYS.popitem(last=False)
+        return key
+
+    def _canonical_key(self, symmetric: bool, sliding: Sequence[bool] | None) -> str:
         parent = list(range(len(self.domains)))
 
         def root(i: int) -> int:
