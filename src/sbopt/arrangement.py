@@ -70,6 +70,7 @@ class _Clusters:
     def __init__(self, tol: float):
         self.tol = tol
         self.pts: list[np.ndarray] = []
+        self.xy: list[tuple[float, float]] = []  # the same points as Python floats (the distance test)
         self.rank: list[int] = []  # preference: 2 corner, 1 wall, 0 interior
         self.parent: list[int] = []
         self.grid: dict[tuple[int, int], list[int]] = {}
@@ -82,14 +83,19 @@ class _Clusters:
 
     def add(self, p: np.ndarray, pref: int) -> int:
         i = len(self.pts)
-        self.pts.append(np.asarray(p, float))
+        p = np.asarray(p, float)
+        self.pts.append(p)
+        x, y = float(p[0]), float(p[1])
+        self.xy.append((x, y))
         self.rank.append(pref)
         self.parent.append(i)
-        key = (int(np.floor(p[0] / self.tol)), int(np.floor(p[1] / self.tol)))
+        tol = self.tol
+        key = (math.floor(x / tol), math.floor(y / tol))
         for dx in (-1, 0, 1):
             for dy in (-1, 0, 1):
                 for j in self.grid.get((key[0] + dx, key[1] + dy), ()):
-                    if np.max(np.abs(self.pts[j] - p)) <= self.tol:
+                    qx, qy = self.xy[j]
+                    if abs(qx - x) <= tol and abs(qy - y) <= tol:  # max-norm distance within tol
                         self._union(i, j)
         self.grid.setdefault(key, []).append(i)
         return i

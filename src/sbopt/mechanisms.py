@@ -36,6 +36,9 @@ from sbopt.tolerances import DEFAULT, TINY, Tolerances
 
 __all__ = ["sign_patterns", "faces", "Faces", "slip_signs"]
 
+#: numpy.isclose's default relative tolerance, which the hyperplane comparison has always used.
+_ALLCLOSE_RTOL = 1e-5
+
 
 def _linprog(c, A_ub, b_ub, A_eq, b_eq, bounds):
     """``min c x`` with ``A_ub x <= b_ub``, ``A_eq x = b_eq`` and box ``bounds`` (``None`` for no bound),
@@ -385,8 +388,10 @@ def _distinct_hyperplanes(rows, allowed, hyp: float):
             H = np.asarray(uniq_g)
             d = np.asarray(uniq_c)
             tol_c = hyp * np.maximum(1.0, np.abs(d))
-            # row by row numpy.allclose (all of isclose, its default rtol), for all earlier hyperplanes at once
-            ok = {sgn: np.all(np.isclose(sgn * gn, H, atol=hyp), axis=1) & (np.abs(sgn * cn - d) <= tol_c)
+            # row by row numpy.allclose (all of isclose, its default rtol), for all earlier hyperplanes at once;
+            # isclose's own test written out (the same numbers for finite ones, without its checks for inf)
+            near = hyp + _ALLCLOSE_RTOL * np.abs(H)
+            ok = {sgn: np.all(np.abs(sgn * gn - H) <= near, axis=1) & (np.abs(sgn * cn - d) <= tol_c)
                   for sgn in (1.0, -1.0)}
             hits = np.flatnonzero(ok[1.0] | ok[-1.0])
             if hits.size:
