@@ -329,15 +329,21 @@ class FamilySolver:
             return nlp.solve(scene, x0, rounds=1, max_iter=UNREALIZABLE_START_ITER,
                              max_resto_iter=UNREALIZABLE_START_RESTO)
 
+        def again(first: dict, why: str) -> dict:
+            # a problem reused from another start or scene keeps the independent equalities chosen there:
+            # solved again with them chosen at this start (what a fresh solver does), both solves' work reported
+            nonlocal nlp
+            nlp = self._nlp(reference, mech, x_start, p_ref, red, fresh=True)
+            notes.append(f"{why}; solved again with the rows chosen at this start (the work of both solves is "
+                         "reported)")
+            second = run(nlp)
+            return dict(second, iterations=first["iterations"] + second["iterations"],
+                        time=first["time"] + second["time"])
+
         raw = run(nlp)
         if raw["success"] and raw["violation"] > self.tol.nlp_violation and not nlp.built_at(x_start, p_ref):
-            # reused from another start: its independent equalities were chosen there, and a row dropped
-            # as dependent there is violated here. Choose them at this start and solve again.
-            nlp = self._nlp(reference, mech, x_start, p_ref, red, fresh=True)
-            first, raw = raw, run(nlp)
-            raw = dict(raw, iterations=first["iterations"] + raw["iterations"], time=first["time"] + raw["time"])
-            notes.append("the reused NLP violated a dropped dependent row; solved again with the rows chosen at "
-                         "this start (the work of both solves is reported)")
+            # a row dropped as dependent where the problem was made is violated here
+            raw = again(raw, "the reused NLP violated a dropped dependent row")
         if not ev.realizable and raw["status"] == "Maximum_Iterations_Exceeded":
             if raw["iterations"] >= UNREALIZABLE_START_ITER:
                 notes.append(f"the start is not realizable and the NLP did not converge in "
@@ -348,15 +354,11 @@ class FamilySolver:
                              "for such starts)")
         res = self._finish(scene, nlp, raw, reference, mech, notes, red, start=(th1, ev))
         if res.success and not res.realized and not nlp.built_at(x_start, p_ref):
-            # the same: an optimum the evaluator does not confirm, from a problem whose rows were chosen at
-            # another start or scene (a sweep reuses it). Solved again with them chosen here, the outcome is
-            # the one a fresh solver gives (measured: double-half-x at tan(beta) = 1 after 0.5 and 0.7)
-            nlp = self._nlp(reference, mech, x_start, p_ref, red, fresh=True)
-            again = run(nlp)
-            again = dict(again, iterations=raw["iterations"] + again["iterations"], time=raw["time"] + again["time"])
-            notes.append(f"the reused NLP's optimum (e = {res.dissipation:.12g}) was not confirmed by the evaluator; "
-                         "solved again with the rows chosen at this start (the work of both solves is reported)")
-            res = self._finish(scene, nlp, again, reference, mech, notes, red, start=(th1, ev))
+            # an optimum the evaluator does not confirm (measured: double-half-x at tan(beta) = 1 after 0.5
+            # and 0.7 in a sweep; a fresh solver reaches the X)
+            raw = again(raw, f"the reused NLP's optimum (e = {res.dissipation:.12g}) was not confirmed by the "
+                             "evaluator")
+            res = self._finish(scene, nlp, raw, reference, mech, notes, red, start=(th1, ev))
         if (hand_on and not ev.realizable and not res.success and res.check is not None and res.check.realizable
                 and res.topology_preserved):
             # the capped pass ended where the evaluator finds the layout realizable (it is checked there
@@ -484,12 +486,14 @@ class FamilySolver:
                              f"{len(bcfg.domains)} domains and {len(bcfg.segments)} segment(s), e = {bev.dissipation}")
             except ConfigurationError as exc:
                 notes.append(f"{'moved into the corner' if at_bound else 'merged'} it is no valid layout ({exc})")
-        if check is not None and check.realizable and success:
-            if abs(check.dissipation - raw["e"]) > tol.agreement * max(1.0, abs(raw["e"])):
-                notes.append(f"the evaluator's e = {check.dissipation:.12g} differs from the NLP's")
+        def agrees(e) -> bool:  # an evaluation's e and the NLP's
+            return abs(e - raw["e"]) <= tol.agreement * max(1.0, abs(raw["e"]))
+
+        if check is not None and check.realizable and success and not agrees(check.dissipation):
+            notes.append(f"the evaluator's e = {check.dissipation:.12g} differs from the NLP's")
         if cfg is None and merged is not None and boundary is not None and success:
             bev = boundary[1]
-            if bev.realizable and abs(bev.dissipation - raw["e"]) <= tol.agreement * max(1.0, abs(raw["e"])):
+            if bev.realizable and agrees(bev.dissipation):
                 notes.append("the layout at theta* has coincident bands, so it stands for the merged layout, "
                              "whose evaluation agrees with the NLP's e")
             else:

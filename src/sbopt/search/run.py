@@ -358,12 +358,7 @@ def decide(family: Family, scene: Scene, retries: int = DEFAULT_RETRIES, seed: i
 def _solve_and_keep(family: Family, scene: Scene, retries: int, seed: int, screen: bool, key: str | None) -> Outcome:
     """A family whose stored outcome was looked for already (a miss): solved, then stored under ``key``. It
     is looked for once more first: a mirror pair decided in the meantime may have stored its base's."""
-    oc = cache.fetch(key, _decoder(family))
-    if oc is not None:
-        return oc
-    oc = _decide(family, scene, retries, seed, screen)
-    cache.keep(key, oc, _encode)
-    return oc
+    return cache.remember(key, lambda: _decide(family, scene, retries, seed, screen), _encode, _decoder(family))
 
 
 def _task(args) -> Outcome:
