@@ -193,6 +193,7 @@ def test_optimum_of_another_topology_is_exit_1(tmp_path, capsys):
               {"on": [0, 0], "at": 0.7, "free": True}]]
     code, out, err = cli_run(capsys, "optimize", _layout_file(tmp_path, scene, bands))
     assert code == 1 and out == "" and len(err.strip().splitlines()) == 1 and "topology" in err, err
+    assert "bands[1][0] -> bands[1][1]" in err, err  # by construction the start's one vertical segment
 
 
 def test_layout_vertices_frees_every_vertex_once():

@@ -24,6 +24,8 @@ from __future__ import annotations
 import logging
 import math
 
+import numpy as np
+
 from sbopt.cli.evaluate import guard_configuration, guard_layout, load_layout
 from sbopt.cli.validate import add_figure_args, integer, output_dir, write_figure
 from sbopt.errors import NumericalError
@@ -80,6 +82,18 @@ def _free_vertex(b: int, i: int, v, final) -> dict:
     return {"band": b, "vertex": i, "on": list(v.on), "at": float(t)}
 
 
+def _turned(start, final) -> str | None:
+    """The first input segment whose direction changed the sign of a component between the start's and the
+    optimum's polylines (``bands[i][j] -> bands[i][j + 1]``), or None."""
+    for i, (a, b) in enumerate(zip(start, final)):
+        for j in range(min(len(a), len(b)) - 1):
+            d0 = np.sign(np.subtract(a[j + 1], a[j]))
+            d1 = np.sign(np.subtract(b[j + 1], b[j]))
+            if np.any(d0 != d1):
+                return f"bands[{i}][{j}] -> bands[{i}][{j + 1}]"
+    return None
+
+
 def _consistent(res, scene) -> str | None:
     """Why the solver's numbers contradict the evaluator's at the same vertices, or None."""
     chk = res.check
@@ -111,9 +125,11 @@ def run(args) -> dict:
     guard_configuration(Configuration.from_bands(scene.box, pts), "optimize")  # invalid start layout: exit 2
     res = FamilySolver(fam, symmetry=args.symmetry).solve(scene, multistart=args.multistart, seed=args.seed)
     if fam.keep_topology and res.success and not res.topology_preserved:
+        turned = _turned(pts, fam.bands(res.theta, scene.box))
+        where = (f"the segment {turned} turned through the vertical or horizontal" if turned else
+                 "a segment may have turned through the vertical or horizontal")
         raise NumericalError("optimize: the optimum's layout is not the start's topology (domains by the walls they "
-                             "touch, segments by the sign of their slope); a segment may have turned through the "
-                             "vertical or horizontal: start from another layout")
+                             f"touch, segments by the sign of their slope); {where}: start from another layout")
     out = {"scene": scene.to_dict()}
     final = fam.bands(res.theta, scene.box)
     solver = res.to_dict()
