@@ -183,3 +183,54 @@ def test_a_small_real_coefficient_on_an_unbounded_column_is_not_cancelled():
     assert not lpmod.proves_infeasible(lp, np.array([1.0, -1.0]))
     res = lpmod.solve(lp, backends=("highs",))
     assert res.status == "optimal" and res.x[1] == pytest.approx(1e13, rel=1e-6)
+
+
+def test_column_storage_from_triplets_is_the_dense_matrix_column_by_column():
+    """SECOND METHOD: the dense matrix (``numpy.add.at`` of the triplets, as ``LinearSystem.matrix``
+    makes it) read column by column with numpy; triplets with repeated places, entries that cancel, and
+    exact zeros (left out by both)."""
+    rng = np.random.default_rng(3)
+    for m, n, k in ((1, 1, 0), (3, 4, 9), (7, 5, 40), (12, 30, 60)):
+        rows, cols = rng.integers(0, m, k), rng.integers(0, n, k)
+        vals = rng.choice([0.0, 1.0, -1.0, 0.25, -2.5, 1e-300], k)
+        A = np.zeros((m, n))
+        np.add.at(A, (rows, cols), vals)
+        start, index, value = lpmod.columns_of(rows, cols, vals, (m, n))
+        ref_start = np.concatenate([[0], np.cumsum((A != 0).sum(axis=0))])
+        ref_index = np.concatenate([np.flatnonzero(A[:, j]) for j in range(n)]).astype(int)
+        assert start.tolist() == ref_start.tolist() and index.tolist() == ref_index.tolist()
+        assert np.array_equal(value, A.T[A.T != 0])
+
+
+def test_the_statics_lp_hands_highs_the_columns_its_dense_matrix_has():
+    """SECOND METHOD: the HiGHS model made from the LP's dense matrix (``columns`` left out) against the
+    one made from the columns the statics builds from its triplets, on a lattice's all-sliding faces."""
+    import highspy as hp
+
+    from sbopt.evaluate import evaluate
+    from sbopt.families import lattice
+    from sbopt.scene import Scene
+    from sbopt import statics
+
+    made = []
+    real = statics._lp
+
+    def spy(*args, **kwargs):
+        lp = real(*args, **kwargs)
+        made.append(lp)
+        return lp
+
+    sc = Scene.from_aspect(0.6, mu=0.2176)
+    fam = lattice(4, 4)
+    statics._lp, orig = spy, statics._lp
+    try:
+        assert evaluate(sc, fam.configuration(np.asarray(fam.theta0, float), sc.box)).realizable
+    finally:
+        statics._lp = orig
+    with_columns = [lp for lp in made if lp.columns is not None]
+    assert len(with_columns) >= 3  # the 4x4 lattice's uniform cells: several slip-sign faces
+    for lp in with_columns:
+        dense = lpmod._highs_lp(hp, lpmod.LP(lp.c, lp.A, lp.row_lower, lp.row_upper, lp.col_lower, lp.col_upper))
+        fast = lpmod._highs_lp(hp, lp)
+        for attr in ("start_", "index_", "value_"):
+            assert np.array_equal(np.asarray(getattr(dense.a_matrix_, attr)), np.asarray(getattr(fast.a_matrix_, attr)))

@@ -50,7 +50,7 @@ import numpy as np
 
 from sbopt.tolerances import DEFAULT as TOLERANCES
 
-__all__ = ["LP", "LPResult", "Backend", "BACKENDS", "solve", "least_norm", "proves_infeasible", "first_proof", "DEFAULT_BACKENDS",
+__all__ = ["LP", "LPResult", "Backend", "BACKENDS", "solve", "least_norm", "proves_infeasible", "first_proof", "DEFAULT_BACKENDS", "columns_of",
            "CERTIFICATE_GAP"]
 
 log = logging.getLogger("sbopt")
@@ -58,7 +58,12 @@ log = logging.getLogger("sbopt")
 
 @dataclass(frozen=True, eq=False)
 class LP:
-    """``min c x`` s.t. ``row_lower <= A x <= row_upper``, ``col_lower <= x <= col_upper``."""
+    """``min c x`` s.t. ``row_lower <= A x <= row_upper``, ``col_lower <= x <= col_upper``.
+
+    ``columns``: ``A``'s nonzeros column by column, ``(start, index, value)`` as :func:`columns_of` gives
+    them, when the builder has ``A`` as triplets (the statics): HiGHS is then handed these instead of
+    reading them from the dense ``A`` (on a 626 x 602 balance, 2330 nonzeros, that reading was two thirds
+    of an LP's time). They must be ``A``'s: the same model either way."""
 
     c: np.ndarray
     A: np.ndarray
@@ -66,6 +71,7 @@ class LP:
     row_upper: np.ndarray
     col_lower: np.ndarray
     col_upper: np.ndarray
+    columns: tuple[np.ndarray, np.ndarray, np.ndarray] | None = field(default=None, repr=False)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -107,6 +113,30 @@ class LPResult:
 #: (rows and bounds, in the LP's units) out too (:func:`proves_infeasible`;
 #: :attr:`sbopt.tolerances.Tolerances.certificate_gap`).
 CERTIFICATE_GAP = TOLERANCES.certificate_gap
+
+
+def columns_of(rows, cols, vals, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The column-wise storage ``(start, index, value)`` of the matrix with entries ``vals`` at
+    ``(rows, cols)`` (duplicates add up, in their order): what the dense matrix gives, column by column
+    with rows ascending and zeros left out, without making it.
+
+    >>> start, index, value = columns_of([0, 1, 0, 1], [1, 0, 1, 1], [2.0, 3.0, -2.0, 4.0], (2, 2))
+    >>> start.tolist(), index.tolist(), value.tolist()
+    ([0, 1, 2], [1, 1], [3.0, 4.0])
+    """
+    m, n = shape
+    rows, cols = np.asarray(rows, np.int64), np.asarray(cols, np.int64)
+    vals = np.asarray(vals, float)
+    order = np.argsort(cols * m + rows, kind="stable")
+    key, vals = (cols * m + rows)[order], vals[order]
+    first = np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if len(key) else np.zeros(0, np.int64)
+    key = key[first]
+    vals = np.add.reduceat(vals, first) if len(first) else vals
+    keep = vals != 0.0
+    key, vals = key[keep], vals[keep]
+    col, row = np.divmod(key, m) if m else (key, key)
+    start = np.searchsorted(col, np.arange(n + 1)).astype(np.int32)
+    return start, row.astype(np.int32), vals
 
 
 def _ranges(coef: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -280,10 +310,13 @@ def _highs_lp(hp, lp: LP):
     model.col_cost_ = np.asarray(lp.c, float)
     model.col_lower_, model.col_upper_ = fin(lp.col_lower), fin(lp.col_upper)
     model.row_lower_, model.row_upper_ = fin(lp.row_lower), fin(lp.row_upper)
+    model.a_matrix_.format_ = hp.MatrixFormat.kColwise
+    if lp.columns is not None:
+        model.a_matrix_.start_, model.a_matrix_.index_, model.a_matrix_.value_ = lp.columns
+        return model
     A = np.asarray(lp.A, float).reshape(m, n)
     nz = A.T != 0.0  # column-wise storage
     counts = nz.sum(axis=1)
-    model.a_matrix_.format_ = hp.MatrixFormat.kColwise
     model.a_matrix_.start_ = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
     model.a_matrix_.index_ = np.nonzero(nz)[1].astype(np.int32)
     model.a_matrix_.value_ = A.T[nz]

@@ -32,7 +32,7 @@ import numpy as np
 from sbopt.configuration import Topology
 from sbopt.linear import LinearSystem
 from sbopt.lp import LP
-from sbopt.lp import first_proof, least_norm
+from sbopt.lp import columns_of, first_proof, least_norm
 from sbopt.lp import solve as solve_lp
 from sbopt.scene import COMPRESSING_WALLS
 from sbopt.tolerances import DEFAULT
@@ -185,19 +185,29 @@ class StaticSolution:
     certificate: np.ndarray | None = field(default=None, repr=False)
 
 
-def _lp(A: np.ndarray, b: np.ndarray, layout: ForceLayout, force_scale: float) -> LP:
+def _lp(A: np.ndarray, b: np.ndarray, layout: ForceLayout, force_scale: float,
+        system: LinearSystem | None = None) -> LP:
     """The realizability LP in units of ``force_scale``: rows ``A f = b``, then per friction cone
     ``f_T - coef f_N <= const`` and ``-f_T - coef f_N <= const`` (a cone's constant part, the friction a
     lateral wall's given normal force allows, is a force and is scaled too); ``N >= 0`` as column
-    bounds; cost: the compressing-wall forces (least ``sigma_yy``)."""
+    bounds; cost: the compressing-wall forces (least ``sigma_yy``). ``system``: the balance ``A`` was
+    made from (numeric); the LP then carries its nonzeros column by column (:attr:`sbopt.lp.LP.columns`)."""
     n = layout.size
+    m = A.shape[0]
     rows, up = [], []
+    trip = [], [], []
     for jt, jn, coef, const in layout.cones:
         for sg in (1.0, -1.0):
             row = np.zeros(n)
             row[jt] = sg
+            trip[0].append(m + len(rows))
+            trip[1].append(jt)
+            trip[2].append(sg)
             if jn >= 0:
                 row[jn] -= float(coef)
+                trip[0].append(m + len(rows))
+                trip[1].append(jn)
+                trip[2].append(-float(coef))
             rows.append(row)
             up.append(float(const) / force_scale)
     M = np.vstack([A] + rows) if rows else A
@@ -205,8 +215,13 @@ def _lp(A: np.ndarray, b: np.ndarray, layout: ForceLayout, force_scale: float) -
     c[layout.n_segments : layout.n_segments + len(layout.comp)] = 1.0
     lower = np.full(n, -np.inf)
     lower[list(layout.nonnegative)] = 0.0
+    columns = None
+    if isinstance(system, LinearSystem):  # (a stand-in with only matrix() and rhs gets the dense way)
+        columns = columns_of(np.concatenate([system.rows, np.asarray(trip[0], int)]),
+                             np.concatenate([system.cols, np.asarray(trip[1], int)]),
+                             np.concatenate([np.asarray(system.vals, float), np.asarray(trip[2], float)]), M.shape)
     return LP(c, M, np.concatenate([b, np.full(len(up), -np.inf)]), np.concatenate([b, up]), lower,
-              np.full(n, np.inf))
+              np.full(n, np.inf), columns)
 
 
 def is_determinate(system: LinearSystem, layout: ForceLayout) -> bool:
@@ -240,7 +255,7 @@ def realize(system: LinearSystem, layout: ForceLayout, force_scale: float, tol: 
     b = np.asarray(system.rhs, float) / force_scale
     n = layout.size
     determinate = (bool(np.linalg.matrix_rank(A) == n) if n else True) if determinacy else None
-    lp = _lp(A, b, layout, force_scale) if n else None
+    lp = _lp(A, b, layout, force_scale, system) if n else None
     certificates = list(certificates)
     k = None if lp is None or not certificates else first_proof(lp, certificates)
     proof = None if k is None else certificates[k]
