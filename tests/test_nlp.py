@@ -376,3 +376,58 @@ def test_a_polish_afterwards_is_the_polished_solve():
     assert sc["return_status"] != "Solve_Succeeded"
     xd, sd = cs.polish(xc, *args[1:], sc)
     assert np.array_equal(xc, xd) and sd["iter_count"] == sc["iter_count"]
+
+
+def test_an_exact_hessian_first_pass_reaches_the_same_minimum_and_is_not_polished_again():
+    """``exact_first``: the passes start with the exact Hessian. SECOND METHOD: the quasi-Newton-first
+    solve from the same start (both converge to the one minimum of this strictly convex toy, whose
+    stationarity ``2(x0 - 1) + x1 = 0``, ``4(x1 - 2)^3 + x0 = 0`` the test checks too); a converged
+    exact-Hessian pass is not polished (the polish is the exact-Hessian pass it already is)."""
+    import casadi as ca
+
+    from sbopt.nlp.solver import CompiledSolvers
+
+    x = ca.SX.sym("x", 2)
+    prob = {"x": x, "p": ca.SX.sym("p", 0), "f": (x[0] - 1) ** 2 + (x[1] - 2) ** 4 + x[0] * x[1],
+            "g": x[0] + x[1]}
+    cs = CompiledSolvers(prob, "exact_first_toy")
+    args = (np.array([3.0, -1.0]), [], np.full(2, -5.0), np.full(2, 5.0), np.array([-1.0]), np.array([4.0]))
+    xq, sq = cs.solve(*args, rounds=2)
+    xe, se = cs.solve(*args, rounds=2, exact_first=True)
+    assert se["return_status"] == "Solve_Succeeded" and se["rounds"] == 1 and se["exact_last"]
+    assert not sq["exact_last"] and sq["rounds"] == 1  # quasi-Newton converged, then polished
+    assert xe == pytest.approx(xq, abs=1e-8)
+    assert 2 * (xe[0] - 1) + xe[1] == pytest.approx(0.0, abs=1e-8)
+    assert 4 * (xe[1] - 2) ** 3 + xe[0] == pytest.approx(0.0, abs=1e-8)
+    xp, sp = cs.polish(xe, *args[1:], se)
+    assert np.array_equal(xp, xe) and sp["iter_count"] == se["iter_count"]
+
+
+def test_the_breaking_check_of_a_big_nlp_starts_with_the_exact_hessian(monkeypatch):
+    """A 7x9 lattice (561 variables at tan(beta) = 0.6, mu = 0.2176; at least ``EXACT_CHECK_VARS``): its
+    check's first pass is an exact-Hessian one, and the check finds the symmetric optimum stable.
+    INDEPENDENT SOURCE: the optimum is at the uniform cells (the paper's lattice, whose band angle
+    ``atan(q/r tan(beta))`` is fixed by the box), checked against the evaluator."""
+    import inspect
+
+    from sbopt.families import lattice
+    from sbopt.nlp import method
+    from sbopt.nlp.solver import CompiledSolvers
+
+    seen = []
+    real = CompiledSolvers.solve
+
+    def spy(self, *args, **kwargs):
+        a = inspect.signature(real).bind(self, *args, **kwargs)
+        a.apply_defaults()
+        seen.append((a.arguments["polish"], a.arguments["exact_first"], len(a.arguments["x0"])))
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(CompiledSolvers, "solve", spy)
+    sc = Scene.from_aspect(0.6, mu=0.2176)
+    res = FamilySolver(lattice(7, 9)).solve(sc)
+    checks = [s for s in seen if not s[0]]
+    assert res.symmetry_check == "stable" and len(checks) == 1
+    assert checks[0][2] >= method.EXACT_CHECK_VARS and checks[0][1]
+    assert res.theta[:-1] == pytest.approx([1 / 7] * 6 + [1 / 9] * 8, abs=1e-7)
+    _check_against_evaluator(res, sc)

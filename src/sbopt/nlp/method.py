@@ -45,7 +45,7 @@ from sbopt.nlp.result import OptimizationResult
 from sbopt.scene import Scene
 from sbopt.tolerances import DEFAULT, TINY, Tolerances
 
-__all__ = ["FamilySolver", "optimize", "SYMMETRY_MODES", "START_FACES", "UNREALIZABLE_START_ITER",
+__all__ = ["FamilySolver", "optimize", "SYMMETRY_MODES", "START_FACES", "UNREALIZABLE_START_ITER", "EXACT_CHECK_VARS",
            "UNREALIZABLE_START_RESTO"]
 
 SYMMETRY_MODES = ("auto", "require", "off")
@@ -65,6 +65,14 @@ UNREALIZABLE_START_ITER = 200
 #: start that is not realizable is where IPOPT restores feasibility for long stretches, at several times
 #: the cost of an ordinary iteration (``docs/nlp.md``, "Effort caps").
 UNREALIZABLE_START_RESTO = 60
+
+#: The symmetry-breaking check's first pass takes the exact Hessian on NLPs of at least this many
+#: variables (velocities and forces included), quasi-Newton below. Its start is a push of 0.02 off a
+#: KKT point, where Newton steps converge in a few tens of iterations; L-BFGS took 130 to 240 there on
+#: the big lattices at 8 to 17 ms each. Measured on the 76 coprime lattices of 12x12 / 6 (tan(beta) =
+#: 0.6, mu = 0.2176): the checks 28.9 -> 19.4 s CPU, every verdict and e the same; below about 500
+#: variables compiling the Hessian costs more than it saves (docs/nlp.md, "Effort caps").
+EXACT_CHECK_VARS = 500
 
 
 def _merge_segments(bands, tol):
@@ -270,7 +278,7 @@ class FamilySolver:
             # the check compares e only, so its passes are not polished (the exact-Hessian polish, and
             # compiling it, cost about a tenth of a symmetric lattice's solve); a lower e is polished
             # afterwards, the point a polished solve from the same start gives (its passes not run again)
-            raw = nlp.solve(scene, x0, rounds=self.rounds, polish=False)
+            raw = nlp.solve(scene, x0, rounds=self.rounds, polish=False, exact_first=nlp.n_vars >= EXACT_CHECK_VARS)
             lower = raw["e"] < res.dissipation - tol
             if lower:
                 raw = nlp.polish(scene, raw)

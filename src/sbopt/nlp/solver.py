@@ -88,20 +88,24 @@ class CompiledSolvers:
         return self._solvers[key]
 
     def solve(self, x0, p, lbx, ubx, lbg, ubg, rounds: int = 3, polish: bool = True,
-              max_iter: int | None = None, max_resto_iter: int | None = None) -> tuple[np.ndarray, dict]:
-        """Up to ``rounds`` passes (quasi-Newton, exact Hessian, ...) until IPOPT reports full
-        convergence, then (``polish``) a warm exact-Hessian Newton polish from the converged point
-        (flat minima such as a lattice's cell heights are resolved to the angle accuracy the tests ask
-        for). ``max_iter`` and ``max_resto_iter`` cap each pass (not the polish). Returns the point and
-        IPOPT's statistics of the last pass, with the totals ``iter_count`` and ``t_wall_total``, the
-        passes run (``rounds``) and the last pass's multipliers (``lam``, what :meth:`polish` starts from)."""
+              max_iter: int | None = None, max_resto_iter: int | None = None,
+              exact_first: bool = False) -> tuple[np.ndarray, dict]:
+        """Up to ``rounds`` passes (quasi-Newton, exact Hessian, ...; ``exact_first``: exact Hessian,
+        quasi-Newton, ...) until IPOPT reports full convergence, then (``polish``) a warm exact-Hessian
+        Newton polish from the converged point when the last pass was a quasi-Newton one (flat minima such
+        as a lattice's cell heights are resolved to the angle accuracy the tests ask for). ``max_iter`` and
+        ``max_resto_iter`` cap each pass (not the polish). Returns the point and IPOPT's statistics of the
+        last pass, with the totals ``iter_count`` and ``t_wall_total``, the passes run (``rounds``), whether
+        the last was an exact-Hessian one (``exact_last``) and its multipliers (``lam``, what
+        :meth:`polish` starts from)."""
         x = np.clip(np.asarray(x0, float), lbx, ubx)
         iters, t0 = 0, time.perf_counter()
         lam: dict = {}
         stats: dict = {}
-        k = 0
+        k, exact = 0, False
         for k in range(rounds):
-            solver = self.get(exact=k % 2 == 1, max_iter=max_iter, max_resto_iter=max_resto_iter)
+            exact = (k % 2 == 1) != bool(exact_first)
+            solver = self.get(exact=exact, max_iter=max_iter, max_resto_iter=max_resto_iter)
             sol = solver(x0=x, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **lam)
             stats = solver.stats()
             iters += int(stats.get("iter_count", 0))
@@ -109,14 +113,15 @@ class CompiledSolvers:
             lam = {"lam_x0": sol["lam_x"], "lam_g0": sol["lam_g"]}
             if stats.get("return_status") == "Solve_Succeeded":
                 break
-        out = dict(stats, iter_count=iters, t_wall_total=time.perf_counter() - t0, rounds=k + 1, lam=lam)
+        out = dict(stats, iter_count=iters, t_wall_total=time.perf_counter() - t0, rounds=k + 1, lam=lam,
+                   exact_last=exact)
         return self.polish(x, p, lbx, ubx, lbg, ubg, out) if polish else (x, out)
 
     def polish(self, x, p, lbx, ubx, lbg, ubg, stats: dict) -> tuple[np.ndarray, dict]:
         """The polish of :meth:`solve` on its unpolished result ``(x, stats)`` (``polish=False``): the point
         and statistics that :meth:`solve` with the polish gives from the same start, without its passes
         again. Nothing is done unless the last pass was a quasi-Newton one that converged fully."""
-        if stats.get("return_status") != "Solve_Succeeded" or (stats["rounds"] - 1) % 2 != 0:
+        if stats.get("return_status") != "Solve_Succeeded" or stats["exact_last"]:
             return x, stats
         t0 = time.perf_counter()
         solver = self.get(exact=True, warm=True)
