@@ -404,7 +404,7 @@ def test_an_exact_hessian_first_pass_reaches_the_same_minimum_and_is_not_polishe
 
 
 def test_the_breaking_check_of_a_big_nlp_starts_with_the_exact_hessian(monkeypatch):
-    """A 7x9 lattice (561 variables at tan(beta) = 0.6, mu = 0.2176; at least ``EXACT_CHECK_VARS``): its
+    """An 8x9 lattice (637 variables at tan(beta) = 0.6, mu = 0.2176; at least ``EXACT_CHECK_VARS``): its
     check's first pass is an exact-Hessian one, and the check finds the symmetric optimum stable.
     INDEPENDENT SOURCE: the optimum is at the uniform cells (the paper's lattice, whose band angle
     ``atan(q/r tan(beta))`` is fixed by the box), checked against the evaluator."""
@@ -425,9 +425,9 @@ def test_the_breaking_check_of_a_big_nlp_starts_with_the_exact_hessian(monkeypat
 
     monkeypatch.setattr(CompiledSolvers, "solve", spy)
     sc = Scene.from_aspect(0.6, mu=0.2176)
-    res = FamilySolver(lattice(7, 9)).solve(sc)
+    res = FamilySolver(lattice(8, 9)).solve(sc)
     checks = [s for s in seen if not s[0]]
     assert res.symmetry_check == "stable" and len(checks) == 1
     assert checks[0][2] >= method.EXACT_CHECK_VARS and checks[0][1]
-    assert res.theta[:-1] == pytest.approx([1 / 7] * 6 + [1 / 9] * 8, abs=1e-7)
+    assert res.theta[:-1] == pytest.approx([1 / 8] * 7 + [1 / 9] * 8, abs=1e-7)
     _check_against_evaluator(res, sc)

@@ -70,9 +70,10 @@ UNREALIZABLE_START_RESTO = 60
 #: variables (velocities and forces included), quasi-Newton below. Its start is a push of 0.02 off a
 #: KKT point, where Newton steps converge in a few tens of iterations; L-BFGS took 130 to 240 there on
 #: the big lattices at 8 to 17 ms each. Measured on the 76 coprime lattices of 12x12 / 6 (tan(beta) =
-#: 0.6, mu = 0.2176): the checks 28.9 -> 19.4 s CPU, every verdict and e the same; below about 500
-#: variables compiling the Hessian costs more than it saves (docs/nlp.md, "Effort caps").
-EXACT_CHECK_VARS = 500
+#: 0.6, mu = 0.2176): the checks 28.9 -> 20.2 s CPU, every verdict and e the same. Smaller NLPs gain
+#: less than compiling the Hessian costs, and unevenly: at 500 the checks took 19.4 s, but the 7x8
+#: lattice's (502 variables, in every 8x8 ranking) 0.17 -> 0.89 s (docs/nlp.md, "Effort caps").
+EXACT_CHECK_VARS = 600
 
 
 def _merge_segments(bands, tol):
