@@ -73,7 +73,9 @@ def independent_rows(G, x, p, lbg, ubg, x_ref, p_ref, tol: float = DEFAULT.rank)
     eq = np.flatnonzero(lbg == ubg)
     keep_eq = eq
     if len(eq):
-        J = _dense(ca.Function("J", [x, p], [ca.jacobian(G, x)])(x_ref, p_ref))[eq]
+        # the equality rows' Jacobian alone (the inequalities' rows are never read; a quarter of the time
+        # of the whole Jacobian on a 11x12 lattice's 2224 rows, the same numbers)
+        J = _dense(ca.Function("J", [x, p], [ca.jacobian(G[eq.tolist()], x)])(x_ref, p_ref))
         if not np.all(np.isfinite(J)):
             raise RuntimeError("the constraints are not finite at the reference point (degenerate geometry)")
         _, R, piv = scipy.linalg.qr(J.T, pivoting=True, mode="economic")
