@@ -190,9 +190,10 @@ def test_column_storage_from_triplets_is_the_dense_matrix_column_by_column():
     makes it) read column by column with numpy; triplets with repeated places, entries that cancel, and
     exact zeros (left out by both)."""
     rng = np.random.default_rng(3)
-    for m, n, k in ((1, 1, 0), (3, 4, 9), (7, 5, 40), (12, 30, 60)):
+    for m, n, k in ((1, 1, 0), (1, 1, 3), (3, 4, 9), (3, 4, 60), (7, 5, 40), (12, 30, 60)):
         rows, cols = rng.integers(0, m, k), rng.integers(0, n, k)
-        vals = rng.choice([0.0, 1.0, -1.0, 0.25, -2.5, 1e-300], k)
+        vals = rng.choice([0.0, 1.0, -1.0, 0.25, -2.5, 1e-300], k) * np.where(rng.random(k) < 0.5, 1.0,
+                                                                          rng.standard_normal(k))
         A = np.zeros((m, n))
         np.add.at(A, (rows, cols), vals)
         start, index, value = lpmod.columns_of(rows, cols, vals, (m, n))
@@ -200,6 +201,10 @@ def test_column_storage_from_triplets_is_the_dense_matrix_column_by_column():
         ref_index = np.concatenate([np.flatnonzero(A[:, j]) for j in range(n)]).astype(int)
         assert start.tolist() == ref_start.tolist() and index.tolist() == ref_index.tolist()
         assert np.array_equal(value, A.T[A.T != 0])
+    # three or more entries at one place: summed from 0 in their order, as numpy.add.at does (0.1 + 0.2 + 0.3
+    # is 0.6000000000000001 that way, 0.6 pairwise)
+    _, _, value = lpmod.columns_of([0, 0, 0], [0, 0, 0], [0.1, 0.2, 0.3], (1, 1))
+    assert value.tolist() == [(0.0 + 0.1 + 0.2) + 0.3]
 
 
 def test_the_statics_lp_hands_highs_the_columns_its_dense_matrix_has():

@@ -290,9 +290,9 @@ def test_a_start_that_is_not_realizable_gets_one_capped_pass(monkeypatch):
     calls = []
     orig = FamilyNLP.solve
 
-    def spy(self, scene, x0, rounds=3, polish=True, max_iter=None, max_resto_iter=None):
+    def spy(self, scene, x0, rounds=3, polish=True, max_iter=None, max_resto_iter=None, exact_first=False):
         calls.append((rounds, max_iter, max_resto_iter))
-        return orig(self, scene, x0, rounds, polish, max_iter, max_resto_iter)
+        return orig(self, scene, x0, rounds, polish, max_iter, max_resto_iter, exact_first)
 
     monkeypatch.setattr(FamilyNLP, "solve", spy)
     sc = Scene.from_aspect(0.6, mu=0.2176)

@@ -50,7 +50,8 @@ import numpy as np
 
 from sbopt.tolerances import DEFAULT as TOLERANCES
 
-__all__ = ["LP", "LPResult", "Backend", "BACKENDS", "solve", "least_norm", "proves_infeasible", "first_proof", "DEFAULT_BACKENDS", "columns_of",
+__all__ = ["LP", "LPResult", "Backend", "BACKENDS", "solve", "least_norm", "proves_infeasible", "first_proof",
+           "DEFAULT_BACKENDS", "columns_of",
            "CERTIFICATE_GAP"]
 
 log = logging.getLogger("sbopt")
@@ -126,14 +127,11 @@ def columns_of(rows, cols, vals, shape: tuple[int, int]) -> tuple[np.ndarray, np
     """
     m, n = shape
     rows, cols = np.asarray(rows, np.int64), np.asarray(cols, np.int64)
-    vals = np.asarray(vals, float)
-    order = np.argsort(cols * m + rows, kind="stable")
-    key, vals = (cols * m + rows)[order], vals[order]
-    first = np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if len(key) else np.zeros(0, np.int64)
-    key = key[first]
-    vals = np.add.reduceat(vals, first) if len(first) else vals
-    keep = vals != 0.0
-    key, vals = key[keep], vals[keep]
+    key, place = np.unique(cols * m + rows, return_inverse=True)  # sorted: column by column, rows ascending
+    summed = np.zeros(len(key))
+    np.add.at(summed, place, np.asarray(vals, float))  # as the dense matrix's np.add.at: from 0, in entry order
+    keep = summed != 0.0
+    key, vals = key[keep], summed[keep]
     col, row = np.divmod(key, m) if m else (key, key)
     start = np.searchsorted(col, np.arange(n + 1)).astype(np.int32)
     return start, row.astype(np.int32), vals
@@ -312,7 +310,10 @@ def _highs_lp(hp, lp: LP):
     model.row_lower_, model.row_upper_ = fin(lp.row_lower), fin(lp.row_upper)
     model.a_matrix_.format_ = hp.MatrixFormat.kColwise
     if lp.columns is not None:
-        model.a_matrix_.start_, model.a_matrix_.index_, model.a_matrix_.value_ = lp.columns
+        start, index, value = lp.columns
+        if len(start) != n + 1 or len(index) != len(value) or (n and start[-1] != len(value)):
+            raise ValueError(f"LP.columns do not fit a {m} x {n} matrix")
+        model.a_matrix_.start_, model.a_matrix_.index_, model.a_matrix_.value_ = start, index, value
         return model
     A = np.asarray(lp.A, float).reshape(m, n)
     nz = A.T != 0.0  # column-wise storage

@@ -70,9 +70,9 @@ UNREALIZABLE_START_RESTO = 60
 #: variables (velocities and forces included), quasi-Newton below. Its start is a push of 0.02 off a
 #: KKT point, where Newton steps converge in a few tens of iterations; L-BFGS took 130 to 240 there on
 #: the big lattices at 8 to 17 ms each. Measured on the 76 coprime lattices of 12x12 / 6 (tan(beta) =
-#: 0.6, mu = 0.2176): the checks 28.9 -> 20.2 s CPU, every verdict and e the same. Smaller NLPs gain
-#: less than compiling the Hessian costs, and unevenly: at 500 the checks took 19.4 s, but the 7x8
-#: lattice's (502 variables, in every 8x8 ranking) 0.17 -> 0.89 s (docs/nlp.md, "Effort caps").
+#: 0.6, mu = 0.2176): the checks 28.9 -> 20.2 s CPU, every verdict and e the same. Below 600 the gain
+#: is uneven: from 500 up the checks took 19.4 s, but the 7x8 lattice's (502 variables, in every 8x8
+#: ranking) 0.17 -> 0.89 s (docs/nlp.md, "Effort caps").
 EXACT_CHECK_VARS = 600
 
 
@@ -114,7 +114,8 @@ class FamilySolver:
     breaking_step : how far (in wall fractions, max norm) the check pushes the parameters.
     check_failed : run the evaluator at ``theta*`` also when the NLP failed (default). The ranking,
         which drops failed results unread, turns it off; successful results are always checked.
-    rounds : IPOPT passes (quasi-Newton, exact Hessian, ...) before a solve gives up (default 3).
+    rounds : IPOPT passes (quasi-Newton, exact Hessian, ...; the symmetry-breaking check of a big NLP starts
+        with the exact Hessian, ``EXACT_CHECK_VARS``) before a solve gives up (default 3).
     tolerances : :class:`sbopt.tolerances.Tolerances`: ``nlp_violation`` (a feasible solution),
         ``at_bound``, ``merge`` and ``geometry`` (degenerate solutions), ``agreement`` and ``resume``
         (the evaluator's ``e`` against the NLP's), ``e_atol``/``e_rtol`` (a lower ``e`` in the

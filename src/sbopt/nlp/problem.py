@@ -379,7 +379,8 @@ class FamilyNLP:
 
     def solve(self, scene: Scene, x0: np.ndarray, rounds: int = 3, polish: bool = True,
               max_iter: int | None = None, max_resto_iter: int | None = None, exact_first: bool = False) -> dict:
-        """Solve from ``x0`` with the compiled solvers (:meth:`CompiledSolvers.solve`) and report the
+        """Solve from ``x0`` with the compiled solvers (:meth:`CompiledSolvers.solve`, whose ``exact_first``
+        starts with the exact Hessian) and report the
         point, ``e``, ``sigma_yy``, slips, angles, IPOPT's status and the largest violation of any
         constraint, the dropped dependent equalities included; ``stats``: the solver's statistics
         (:meth:`CompiledSolvers.solve`), which :meth:`polish` needs."""

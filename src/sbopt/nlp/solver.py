@@ -2,7 +2,8 @@
 
 The problem (:mod:`sbopt.nlp.problem`) says what is minimised; the method
 (:mod:`sbopt.nlp.method`) says from where and in how many passes; this module says with what:
-IPOPT through CasADi, a quasi-Newton first pass and an exact-Hessian polish. A problem is
+IPOPT through CasADi, a quasi-Newton first pass (the exact Hessian first where the method asks for
+it) and an exact-Hessian polish. A problem is
 compiled once and the compiled solvers serve every scene of a sweep (the scene enters as the
 parameter vector ``p``, as cvxpy's ``Parameter`` does).
 """
@@ -31,8 +32,9 @@ IPOPT_OPTIONS = {
 }
 
 #: The NLP's first pass uses a quasi-Newton Hessian (robust on these degenerate problems: flat
-#: directions such as a lattice's offset, statically indeterminate forces); a pass that does
-#: not converge fully is polished with the exact Hessian, warm-started (see :meth:`CompiledSolvers.solve`).
+#: directions such as a lattice's offset, statically indeterminate forces); a pass that does not
+#: converge is followed by an exact-Hessian one, and a quasi-Newton pass that converges is polished with
+#: the exact Hessian, warm-started (see :meth:`CompiledSolvers.solve`).
 LBFGS = {"ipopt.hessian_approximation": "limited-memory"}
 
 _WARM = {"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-10, "ipopt.warm_start_bound_push": 1e-12,
