@@ -114,3 +114,18 @@ def test_reprs_are_compact(ranking):
     assert len(repr(c)) < 100 and len(repr(ranking)) < 250
     assert len(repr(Catalogue((ranking,) * 5, {}))) < 150
     assert "<table>" in ranking._repr_html_() and c._repr_svg_().startswith("<svg")
+
+
+def test_summaries_name_the_failures_and_what_unique_compares(capsys, tmp_path):
+    """The rank summary names the families that failed in the solver (the JSON's ``failures``); the
+    catalogue summary says in which space ``unique`` holds and, where families are undecided, that it
+    compares the decided ones only (both as the JSON's ``optimum`` says)."""
+    argv = ["rank", "--aspect", "0.6", "--mu", "0.2176", "--no-progress", "--top", "2"]
+    assert main(argv) == 0
+    d = json.loads(capsys.readouterr().out)
+    s = _summary(argv, capsys)
+    assert d["failures"] and all(f["family"] in s for f in d["failures"][:5])
+    cat = ["catalogue", str(ROOT / "models" / "scenes" / "paper-frictional.toml"), "--aspect-range", "0.5:1.5:2",
+           "--workers", "1", "--no-progress", "--out", str(tmp_path)]
+    s = _summary(cat, capsys)
+    assert "within the space searched (paper)" in s and "compare the decided families only" in s

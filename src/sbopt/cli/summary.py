@@ -66,6 +66,10 @@ def rank(d: dict) -> str:
                   ["undecided families", opt.get("undecided")]] + grid
                  + [[f"families {k}", v] for k, v in counts.items()], ["quantity", "value"])
     note = f"\nnote: {opt['note']}" if opt.get("note") else ""
+    failed = [f["family"] for f in d.get("failures", [])]
+    if failed:  # the names here; each one's reason and IPOPT statuses are in the JSON's "failures"
+        more = f" and {len(failed) - 5} more" if len(failed) > 5 else ""
+        note += f"\nfailed in the solver: {', '.join(failed[:5])}{more} (reasons: the JSON's \"failures\")"
     return head + "\n" + table(rows, ["rank", "class", "e", "s", "layout"]) + note
 
 
@@ -73,7 +77,15 @@ def catalogue(d: dict) -> str:
     rows = [[o["aspect"], o["mu"], o["wall_friction"], ", ".join(o["optimum"].get("labels", [])[:1])[:50] or "-",
              o["optimum"].get("unique"), o["optimum"].get("margin"), o["optimum"].get("undecided")]
             for o in d.get("optima", [])]
-    return table(rows, ["aspect", "mu", "mu_w", "best layout", "unique", "margin", "undecided"])
+    out = table(rows, ["aspect", "mu", "mu_w", "best layout", "unique", "margin", "undecided"])
+    spaces = sorted({str(o["optimum"].get("space")) for o in d.get("optima", []) if o["optimum"].get("space")})
+    if spaces:
+        out += f"\nnote: unique and margin are within the space searched ({', '.join(spaces)})"
+    if any(o["optimum"].get("undecided") for o in d.get("optima", [])):
+        out += ("\nnote: unique and margin compare the decided families only; where undecided > 0, one of the "
+                "families that failed in the solver may reach the optimum's e or a lower one (catalogue.json lists "
+                "them with their reasons)")
+    return out
 
 
 def fit(d: dict) -> str:

@@ -72,7 +72,7 @@ UNREALIZABLE_START_RESTO = 60
 #: the big lattices at 8 to 17 ms each. Measured on the 76 coprime lattices of 12x12 / 6 (tan(beta) =
 #: 0.6, mu = 0.2176): the checks 28.9 -> 20.2 s CPU, every verdict and e the same. Below 600 the gain
 #: is uneven: from 500 up the checks took 19.4 s, but the 7x8 lattice's (502 variables, in every 8x8
-#: ranking) 0.17 -> 0.89 s (docs/nlp.md, "Effort caps").
+#: ranking) 0.17 -> 0.89 s (docs/nlp.md, "The symmetry-breaking check's first pass").
 EXACT_CHECK_VARS = 600
 
 
