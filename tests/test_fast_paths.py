@@ -111,3 +111,62 @@ def test_rank_skips_only_the_checks_of_failed_nlps(monkeypatch):
                 n_failed += 1
                 assert res.check is None and any("evaluator was not run" in n for n in res.notes)
     assert n_failed >= 1
+
+
+def _written_out_geometry(config, vertices, Lx, Ly):
+    """SECOND METHOD: the geometry's crossing and segment formulas written out operation by operation,
+    as ``sbopt.geometry`` had them before it called them as CasADi functions."""
+    import casadi as ca
+
+    P = []
+    for origin in config.node_origin:
+        if origin[0] == "corner":
+            P.append((origin[1] * Lx, origin[2] * Ly))
+        elif origin[0] == "vertex":
+            P.append(tuple(vertices[origin[1]][origin[2]]))
+        else:
+            (b1, v1), (b2, v2) = config.input_segments[origin[1]], config.input_segments[origin[2]]
+            p, p2 = vertices[b1][v1], vertices[b1][v1 + 1]
+            q, q2 = vertices[b2][v2], vertices[b2][v2 + 1]
+            rx, ry = p2[0] - p[0], p2[1] - p[1]
+            sx, sy = q2[0] - q[0], q2[1] - q[1]
+            t = ((q[0] - p[0]) * sy - (q[1] - p[1]) * sx) / (rx * sy - ry * sx)
+            P.append((p[0] + t * rx, p[1] + t * ry))
+    out = []
+    for s in config.segments:
+        u, v = s.nodes
+        dx, dy = P[v][0] - P[u][0], P[v][1] - P[u][1]
+        L = ca.sqrt(dx * dx + dy * dy)
+        out += [dx / L, dy / L, -dy / L, dx / L, L]
+    return [c for p in P for c in p] + out
+
+
+@pytest.mark.parametrize("family", [lattice(3, 2), path_family(("right", "top", "left"), "BL", "BR"),
+                                    path_family(("top", "bottom"), "BL", "TR")], ids=lambda f: f.name)
+def test_the_symbolic_geometry_is_the_written_out_one_bit_for_bit(family):
+    """The NLP's geometry (nodes, tangents, normals, lengths as CasADi expressions of the parameters and
+    the box) from the formulas called as CasADi functions gives the numbers of the written-out operations
+    exactly, at random parameters and boxes."""
+    import casadi as ca
+
+    from sbopt.geometry import geometry
+    from sbopt.scene import Box
+
+    th, Lx, Ly = ca.SX.sym("th", family.n_params), ca.SX.sym("Lx"), ca.SX.sym("Ly")
+    theta = [th[i] for i in range(family.n_params)]
+    ref = family.configuration(family.theta0, Box(1.0, 0.6))
+    verts = family.build(theta, Lx, Ly)
+    g = geometry(ref, verts, Lx, Ly)
+    ours = [c for p in g.nodes for c in p] + [c for k in range(len(g.lengths))
+                                               for c in (*g.tangents[k], *g.normals[k], g.lengths[k])]
+    ref_exprs = _written_out_geometry(ref, verts, Lx, Ly)
+    f = ca.Function("f", [th, Lx, Ly], [ca.vertcat(*[ca.SX(e) for e in ours])])
+    r = ca.Function("r", [th, Lx, Ly], [ca.vertcat(*[ca.SX(e) for e in ref_exprs])])
+    rng = np.random.default_rng(3)
+    lo, hi = np.asarray(family.lower, float), np.asarray(family.upper, float)
+    for _ in range(20):
+        x = lo + (hi - lo) * rng.uniform(0.2, 0.8, family.n_params)
+        a, b = np.asarray(f(x, 1.0, 0.6)).ravel(), np.asarray(r(x, 1.0, 0.6)).ravel()
+        Lx_, Ly_ = rng.uniform(0.5, 3.0, 2)
+        c, d = np.asarray(f(x, Lx_, Ly_)).ravel(), np.asarray(r(x, Lx_, Ly_)).ravel()
+        assert np.array_equal(a, b) and np.array_equal(c, d)

@@ -47,6 +47,51 @@ def _sqrt(x):
     return float(np.sqrt(x))
 
 
+def _is_casadi(x) -> bool:
+    return type(x).__module__.startswith("casadi")
+
+
+_FORMS: dict = {}
+
+
+def _form(formula, n: int):
+    """``formula`` of ``n`` scalars as a CasADi function, made once: called on symbolic arguments it makes
+    the nodes the written-out operations would (the same operations on the same operands, so the same
+    numbers), in one call from Python instead of one per operation (each costs about 13 us there)."""
+    key = (formula, n)
+    if key not in _FORMS:
+        import casadi as ca
+
+        a = [ca.SX.sym(f"a{i}") for i in range(n)]
+        _FORMS[key] = ca.Function(formula.__name__.strip("_"), a, list(formula(*a)))
+    return _FORMS[key]
+
+
+def _crossing(px, py, p2x, p2y, qx, qy, q2x, q2y):
+    rx, ry = p2x - px, p2y - py
+    sx, sy = q2x - qx, q2y - qy
+    t = ((qx - px) * sy - (qy - py) * sx) / (rx * sy - ry * sx)
+    return px + t * rx, py + t * ry
+
+
+def _segment(ux, uy, vx, vy):
+    dx, dy = vx - ux, vy - uy
+    L = _sqrt(dx * dx + dy * dy)
+    return dx / L, dy / L, -dy / L, dx / L, L
+
+
+def _apply(formula, args) -> tuple:
+    """``formula(*args)``: written out on numbers, as one call of its CasADi function (:func:`_form`)
+    when an argument is a CasADi expression. Measured: the geometry of the 37 failing mirror pairs' 164
+    NLPs at 8x8 / 6 2.1 -> 0.6 s, the rankings the same files; a test compares the numbers bit for bit.
+    (The statics' friction terms so made were not the same to the last bit: one e of 26 at frictional
+    6x6 / 4 moved by 1e-15 and a path at 8x8 / 6 took 327 IPOPT iterations instead of 279, so they stay
+    written out.)"""
+    if any(_is_casadi(x) for x in args):
+        return tuple(_form(formula, len(args))(*args))
+    return formula(*args)
+
+
 def node_positions(config: Configuration, vertices: Sequence[Sequence[Any]], Lx, Ly) -> list:
     """Positions of the configuration's nodes from band ``vertices[b][v] = (x, y)``."""
     out = []
@@ -60,10 +105,7 @@ def node_positions(config: Configuration, vertices: Sequence[Sequence[Any]], Lx,
             (b1, v1), (b2, v2) = config.input_segments[origin[1]], config.input_segments[origin[2]]
             p, p2 = vertices[b1][v1], vertices[b1][v1 + 1]
             q, q2 = vertices[b2][v2], vertices[b2][v2 + 1]
-            rx, ry = p2[0] - p[0], p2[1] - p[1]
-            sx, sy = q2[0] - q[0], q2[1] - q[1]
-            t = ((q[0] - p[0]) * sy - (q[1] - p[1]) * sx) / (rx * sy - ry * sx)
-            out.append((p[0] + t * rx, p[1] + t * ry))
+            out.append(_apply(_crossing, (p[0], p[1], p2[0], p2[1], q[0], q[1], q2[0], q2[1])))
     return out
 
 
@@ -73,10 +115,9 @@ def geometry(config: Configuration, vertices, Lx, Ly) -> Geometry:
     normals, tangents, lengths = [], [], []
     for s in config.segments:
         u, v = s.nodes
-        dx, dy = P[v][0] - P[u][0], P[v][1] - P[u][1]
-        L = _sqrt(dx * dx + dy * dy)
-        tangents.append((dx / L, dy / L))
-        normals.append((-dy / L, dx / L))
+        tx, ty, nx, ny, L = _apply(_segment, (P[u][0], P[u][1], P[v][0], P[v][1]))
+        tangents.append((tx, ty))
+        normals.append((nx, ny))
         lengths.append(L)
     clen = []
     for c in config.contacts:
