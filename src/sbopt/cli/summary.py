@@ -62,8 +62,8 @@ def rank(d: dict) -> str:
     grid = ([[f"grid {g['grid']} layout s", g.get("polished_stress_ratio") or g.get("grid_stress_ratio")],
              ["grid below best family", g.get("below_best")]] if g else [])
     head = table([["outcome", d.get("outcome")], ["space searched", opt.get("space")],
-                  ["unique (in that space)", opt.get("unique")], ["margin", opt.get("margin")],
-                  ["undecided families", opt.get("undecided")]] + grid
+                  ["unique (in that space)", opt.get("unique")], ["margin (e to the next class)", opt.get("margin")],
+                  ["undecided (failed in the solver)", opt.get("undecided")]] + grid
                  + [[f"families {k}", v] for k, v in counts.items()], ["quantity", "value"])
     note = f"\nnote: {opt['note']}" if opt.get("note") else ""
     failed = [f["family"] for f in d.get("failures", [])]
