@@ -179,3 +179,27 @@ def test_the_reported_point_of_a_thin_face_keeps_the_face_s_signs():
         assert tuple(int(x) for x in np.where(np.abs(at) <= zero, 0, np.sign(at))) == face
         signs.append(face)
     assert sorted(signs) == [(-1, -1), (1, -1), (1, 1)]
+
+
+@pytest.mark.parametrize("n, d, seed", [(8, 3, 11), (10, 3, 12)])
+def test_the_proof_of_too_many_faces_never_claims_more_than_there_are(n, d, seed, monkeypatch):
+    """INDEPENDENT SOURCE: Buck's number of regions of n affine hyperplanes in general position in R^d.
+    With the cap below it the enumeration ends in its "more than" error, proved by points or not; the
+    proof alone (sampled points) never claims the cap when the cap is above Buck's number; and with the
+    proof switched off the error is the same."""
+    from sbopt import mechanisms
+
+    v0, Z, D = _affine(np.random.default_rng(seed), n, d)
+    W = np.zeros((0, D.shape[1]))
+    regions = sum(comb(n, i) for i in range(d + 1))
+    assert len(sign_patterns(v0, Z, D, W, ZERO, max_patterns=regions + 1)) == regions
+    G, c = D @ Z, D @ v0
+    scale = float(np.max(np.abs(c)))
+    allowed = [(1, -1)] * n
+    assert not mechanisms._surely_more_faces(G, c, allowed, 1e3 * scale, scale, regions + 1)
+    assert mechanisms._surely_more_faces(G, c, allowed, 1e3 * scale, scale, regions // 2)
+    with pytest.raises(RuntimeError, match="more than"):
+        faces(v0, Z, D, W, ZERO, max_patterns=regions // 2)
+    monkeypatch.setattr(mechanisms, "_surely_more_faces", lambda *a: False)
+    with pytest.raises(RuntimeError, match="more than"):
+        faces(v0, Z, D, W, ZERO, max_patterns=regions // 2)

@@ -256,6 +256,49 @@ def slip_signs(x: np.ndarray, tol: float) -> np.ndarray:
     return np.where(np.abs(x) <= tol, 0, np.sign(x)).astype(int)
 
 
+#: A sampled point proves its face only when every hyperplane is at least this far from it (times the
+#: arrangement's scale; :func:`_surely_more_faces`): far above the margin test of the enumeration
+#: (``zero_tol``, 1e-8 of the velocity scale) and HiGHS's 1e-7, so the enumeration keeps that face.
+FACE_PROOF_CLEARANCE = 1e-4
+#: Points drawn per radius (in units of the arrangement's scale) by :func:`_surely_more_faces`.
+FACE_PROOF_POINTS = 50000
+FACE_PROOF_RADII = (0.5, 2.0, 10.0, 100.0, 900.0)
+
+
+def _surely_more_faces(G, c, allowed, bound: float, scale: float, max_patterns: int) -> bool:
+    """True when at least ``max_patterns`` faces of the arrangement ``G t + c`` (every sign strict) are
+    proved by points, so that :func:`faces`' enumeration would end with its "more than" error; False
+    proves nothing (the enumeration then decides).
+
+    A point ``t`` inside the enumeration's box (``|t| <= bound``) at which every ``|g_k t + c_k|`` exceeds
+    ``FACE_PROOF_CLEARANCE * scale`` lies in the face of its signs, whose margin LP then has at least that
+    optimum, as has every prefix of its signs: the enumeration reaches it. Distinct sign vectors are
+    distinct faces. The points are seeded (the same every run). Only arrangements that can have that many
+    faces are sampled: ``K`` hyperplanes in ``R^d`` make at most ``sum_{i <= d} C(K, i)`` regions
+    (Buck's bound), and only where no sign may be zero (frictionless walls: band slips are never zero).
+    Measured at 8x8 / 6 (tan(beta) = 0.6, mu = 0.2176): 3 starts have more than 4096 faces; 2 are proved
+    in 0.1 s each instead of 0.75 s of enumeration, the third (24 hyperplanes in 7 dimensions, 3030 faces
+    found) is enumerated as before."""
+    if any(0 in a for a in allowed):
+        return False
+    K, d = G.shape
+    if sum(math.comb(K, i) for i in range(min(d, K) + 1)) < max_patterns:
+        return False
+    rng = np.random.default_rng(0)
+    clearance = FACE_PROOF_CLEARANCE * scale
+    seen: set[bytes] = set()
+    for radius in FACE_PROOF_RADII:
+        u = rng.standard_normal((FACE_PROOF_POINTS, d))
+        u *= (radius * scale / np.linalg.norm(u, axis=1))[:, None] * rng.random((FACE_PROOF_POINTS, 1)) ** (1.0 / d)
+        u = u[np.max(np.abs(u), axis=1) <= bound]
+        val = u @ G.T + c
+        ok = np.min(np.abs(val), axis=1) > clearance
+        seen.update(map(bytes, np.packbits(val[ok] > 0, axis=1)))
+        if len(seen) >= max_patterns:
+            return True
+    return False
+
+
 def faces(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096, tolerances: Tolerances = DEFAULT) -> Faces:
     """The faces of the slip-sign arrangement of ``v = v0 + Z t`` (arguments as :func:`sign_patterns`),
     each with the margin LP's point; the central points are computed on demand (:class:`Faces`)."""
@@ -285,6 +328,10 @@ def faces(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096, tolerances: To
     G, c, allowed = _distinct_hyperplanes(rows, allowed, tolerances.hyperplane)
     scale = max(zero_tol * 1e9, np.max(np.abs(c)), TINY)
     bound = 1e3 * scale
+    if _surely_more_faces(G, c, allowed, bound, scale, max_patterns):
+        raise RuntimeError(
+            f"more than {max_patterns} slip-sign patterns: the layout has too many free velocity modes"
+        )
     leaves: list[tuple[list[int], tuple]] = []  # (pattern, its margin LP's point and margin)
     margin_lp = _MarginLP(G, c, bound, scale)
 
