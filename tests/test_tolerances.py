@@ -44,6 +44,7 @@ ALLOWED = {
     ("lp.py", "1e-12"): 1,  # CLARABEL_TOL: Clarabel's tolerances for a least-norm point (a solver option)
     ("mechanisms.py", "1e-5"): 1,  # _ALLCLOSE_RTOL: numpy.isclose's default rtol, written out where it was used
     ("mechanisms.py", "1e-4"): 1,  # FACE_PROOF_CLEARANCE: a proof's safety margin, far above the tolerances
+    ("mechanisms.py", "1e-3"): 1,  # FACE_PROOF_STEP: how far the proof's points step from a vertex (a probe)
     # weights, steps and start points
     ("nlp/projection.py", "1e-10"): 1,  # VELOCITY_WEIGHT: a regularisation weight in the objective
     ("ranking.py", "1e-2"): 1,  # flat_parameters' step delta (a probe distance, not a tolerance)

@@ -260,7 +260,12 @@ def slip_signs(x: np.ndarray, tol: float) -> np.ndarray:
 #: arrangement's scale; :func:`_surely_more_faces`): far above the margin test of the enumeration
 #: (``zero_tol``, 1e-8 of the velocity scale) and HiGHS's 1e-7, so the enumeration keeps that face.
 FACE_PROOF_CLEARANCE = 1e-4
-#: Points drawn per radius (in units of the arrangement's scale) by :func:`_surely_more_faces`.
+#: :func:`_surely_more_faces` looks around this many vertices of the arrangement (seeded draws of ``d`` of
+#: its hyperplanes), at ``FACE_PROOF_AROUND`` points each, ``FACE_PROOF_STEP`` times the scale away in the
+#: hyperplanes' own coordinates; then at ``FACE_PROOF_POINTS`` points per radius of ``FACE_PROOF_RADII``.
+FACE_PROOF_VERTICES = 400
+FACE_PROOF_AROUND = 512
+FACE_PROOF_STEP = 1e-3
 FACE_PROOF_POINTS = 50000
 FACE_PROOF_RADII = (0.5, 2.0, 10.0, 100.0, 900.0)
 
@@ -276,9 +281,10 @@ def _surely_more_faces(G, c, allowed, bound: float, scale: float, max_patterns: 
     distinct faces. The points are seeded (the same every run). Only arrangements that can have that many
     faces are sampled: ``K`` hyperplanes in ``R^d`` make at most ``sum_{i <= d} C(K, i)`` regions
     (Buck's bound), and only where no sign may be zero (frictionless walls: band slips are never zero).
-    Measured at 8x8 / 6 (tan(beta) = 0.6, mu = 0.2176): 3 starts have more than 4096 faces; 2 are proved
-    in 0.1 s each instead of 0.75 s of enumeration, the third (24 hyperplanes in 7 dimensions, 3030 faces
-    found) is enumerated as before."""
+    The points are drawn around vertices of the arrangement first (where 2^d faces meet), then in balls
+    about the origin. Measured at 8x8 / 6 (tan(beta) = 0.6, mu = 0.2176): 3 starts have more than 4096
+    faces (16 to 24 hyperplanes in 7 dimensions); all 3 are proved around 91 to 181 vertices in about
+    0.01 s each, against 0.7 to 1.7 s of enumeration (the balls alone proved 2, in 0.1 s each)."""
     if any(0 in a for a in allowed):
         return False
     K, d = G.shape
@@ -287,14 +293,31 @@ def _surely_more_faces(G, c, allowed, bound: float, scale: float, max_patterns: 
     rng = np.random.default_rng(0)
     clearance = FACE_PROOF_CLEARANCE * scale
     seen: set[bytes] = set()
+
+    def proved(points) -> bool:
+        points = points[np.max(np.abs(points), axis=1) <= bound]
+        val = points @ G.T + c
+        ok = np.min(np.abs(val), axis=1) > clearance
+        seen.update(map(bytes, np.packbits(val[ok] > 0, axis=1)))
+        return len(seen) >= max_patterns
+
+    # around vertices: d hyperplanes through a point cut its neighbourhood into 2^d faces, one per sign
+    # vector of those d, reached by stepping to G_S t = w for w of those signs (the other hyperplanes
+    # may cut them further; only the clearance test decides what counts)
+    if d <= K:
+        for _ in range(FACE_PROOF_VERTICES):
+            S = rng.choice(K, size=d, replace=False)
+            GS = G[S]
+            if np.linalg.cond(GS) > 1.0 / FACE_PROOF_CLEARANCE**2:
+                continue
+            vertex = np.linalg.solve(GS, -c[S])
+            w = rng.choice([-1.0, 1.0], size=(FACE_PROOF_AROUND, d)) * rng.uniform(0.3, 1.0, (FACE_PROOF_AROUND, d))
+            if proved(vertex + FACE_PROOF_STEP * scale * np.linalg.solve(GS, w.T).T):
+                return True
     for radius in FACE_PROOF_RADII:
         u = rng.standard_normal((FACE_PROOF_POINTS, d))
         u *= (radius * scale / np.linalg.norm(u, axis=1))[:, None] * rng.random((FACE_PROOF_POINTS, 1)) ** (1.0 / d)
-        u = u[np.max(np.abs(u), axis=1) <= bound]
-        val = u @ G.T + c
-        ok = np.min(np.abs(val), axis=1) > clearance
-        seen.update(map(bytes, np.packbits(val[ok] > 0, axis=1)))
-        if len(seen) >= max_patterns:
+        if proved(u):
             return True
     return False
 
