@@ -268,6 +268,8 @@ FACE_PROOF_AROUND = 512
 FACE_PROOF_STEP = 1e-3
 FACE_PROOF_POINTS = 50000
 FACE_PROOF_RADII = (0.5, 2.0, 10.0, 100.0, 900.0)
+#: Hyperplane values (points times hyperplanes) the proof holds at once: 8 MB.
+FACE_PROOF_VALUES = 1_000_000
 
 
 def _surely_more_faces(G, c, allowed, bound: float, scale: float, max_patterns: int) -> bool:
@@ -314,11 +316,14 @@ def _surely_more_faces(G, c, allowed, bound: float, scale: float, max_patterns: 
             w = rng.choice([-1.0, 1.0], size=(FACE_PROOF_AROUND, d)) * rng.uniform(0.3, 1.0, (FACE_PROOF_AROUND, d))
             if proved(vertex + FACE_PROOF_STEP * scale * np.linalg.solve(GS, w.T).T):
                 return True
+    batch = max(1, min(FACE_PROOF_POINTS, FACE_PROOF_VALUES // K))  # at most FACE_PROOF_VALUES values at once
     for radius in FACE_PROOF_RADII:
-        u = rng.standard_normal((FACE_PROOF_POINTS, d))
-        u *= (radius * scale / np.linalg.norm(u, axis=1))[:, None] * rng.random((FACE_PROOF_POINTS, 1)) ** (1.0 / d)
-        if proved(u):
-            return True
+        for start in range(0, FACE_PROOF_POINTS, batch):
+            n = min(batch, FACE_PROOF_POINTS - start)
+            u = rng.standard_normal((n, d))
+            u *= (radius * scale / np.linalg.norm(u, axis=1))[:, None] * rng.random((n, 1)) ** (1.0 / d)
+            if proved(u):
+                return True
     return False
 
 
