@@ -203,3 +203,30 @@ def test_the_proof_of_too_many_faces_never_claims_more_than_there_are(n, d, seed
     monkeypatch.setattr(mechanisms, "_surely_more_faces", lambda *a: False)
     with pytest.raises(RuntimeError, match="more than"):
         faces(v0, Z, D, W, ZERO, max_patterns=regions // 2)
+
+
+def test_the_proof_is_not_tried_where_the_normals_span_few_dimensions(monkeypatch):
+    """16 hyperplanes in R^7 whose normals span a plane: at most Buck's sum_{i <= 2} C(16, i) = 137 faces
+    (INDEPENDENT SOURCE: Buck's bound in the normals' span), so no proof of 4096 is tried, and the
+    enumeration finds at most that many."""
+    from sbopt import mechanisms
+
+    rng = np.random.default_rng(5)
+    basis = rng.standard_normal((2, 7))
+    G = rng.standard_normal((16, 2)) @ basis
+    c = rng.standard_normal(16)
+    called = []
+    real = np.random.default_rng
+
+    def spy(*a, **k):
+        called.append(a)
+        return real(*a, **k)
+
+    allowed = [(1, -1)] * 16
+    with monkeypatch.context() as m:
+        m.setattr(np.random, "default_rng", spy)
+        assert not mechanisms._surely_more_faces(G, c, allowed, 1e3, 1.0, 4096)
+    assert called == []  # the gate closed before any point was drawn
+    v0, Z = np.append(np.zeros(7), 1.0), np.vstack([np.eye(7), np.zeros((1, 7))])
+    D = np.hstack([G, c[:, None]])
+    assert len(sign_patterns(v0, Z, D, np.zeros((0, 8)), ZERO)) <= sum(comb(16, i) for i in range(3))

@@ -51,13 +51,18 @@ def _is_casadi(x) -> bool:
     return type(x).__module__.startswith("casadi")
 
 
+def _is_sx(x) -> bool:
+    return _is_casadi(x) and type(x).__name__ == "SX"
+
+
 _FORMS: dict = {}
 
 
 def _form(formula, n: int):
-    """``formula`` of ``n`` scalars as a CasADi function, made once: called on symbolic arguments it makes
-    the nodes the written-out operations would (the same operations on the same operands, so the same
-    numbers), in one call from Python instead of one per operation (each costs about 13 us there)."""
+    """``formula`` of ``n`` scalars as a CasADi function, made once: called on SX arguments it is inlined,
+    making the nodes the written-out operations would (the same operations on the same operands, so the
+    same numbers and derivatives), in one call from Python instead of one per operation (each costs about
+    13 us there)."""
     key = (formula, n)
     if key not in _FORMS:
         import casadi as ca
@@ -81,15 +86,15 @@ def _segment(ux, uy, vx, vy):
 
 
 def _apply(formula, args) -> tuple:
-    """``formula(*args)``: written out on numbers, as one call of its CasADi function (:func:`_form`)
-    when an argument is a CasADi expression. Measured: the geometry of the 37 failing mirror pairs' 164
+    """``formula(*args)``: written out on numbers (and MX), as one call of its CasADi function
+    (:func:`_form`) when an argument is an SX expression. Measured: the geometry of the 37 failing mirror pairs' 164
     NLPs at 8x8 / 6 2.1 -> 0.6 s, the rankings the same files; a test compares the numbers bit for bit.
     (The statics' friction terms so made were not the same to the last bit: one e of 26 at frictional
     6x6 / 4 moved by 1e-15 and a path at 8x8 / 6 took 327 IPOPT iterations instead of 279, so they stay
     written out.)"""
-    if any(_is_casadi(x) for x in args):
+    if any(_is_sx(x) for x in args) and not any(_is_casadi(x) and not _is_sx(x) for x in args):
         return tuple(_form(formula, len(args))(*args))
-    return formula(*args)
+    return formula(*args)  # numbers, or MX (an SX function called on MX would make a call node instead)
 
 
 def node_positions(config: Configuration, vertices: Sequence[Sequence[Any]], Lx, Ly) -> list:

@@ -257,8 +257,9 @@ def slip_signs(x: np.ndarray, tol: float) -> np.ndarray:
 
 
 #: A sampled point proves its face only when every hyperplane is at least this far from it (times the
-#: arrangement's scale; :func:`_surely_more_faces`): far above the margin test of the enumeration
-#: (``zero_tol``, 1e-8 of the velocity scale) and HiGHS's 1e-7, so the enumeration keeps that face.
+#: arrangement's scale, and at least this much absolutely; :func:`_surely_more_faces`): far above the
+#: margin test of the enumeration (``zero_tol``, 1e-8 of the velocity scale), the LP layer's 1e-9 relative
+#: and HiGHS's 1e-7 absolute tolerances, so the enumeration keeps that face.
 FACE_PROOF_CLEARANCE = 1e-4
 #: :func:`_surely_more_faces` looks around this many vertices of the arrangement (seeded draws of ``d`` of
 #: its hyperplanes), at ``FACE_PROOF_AROUND`` points each, ``FACE_PROOF_STEP`` times the scale away in the
@@ -268,7 +269,8 @@ FACE_PROOF_AROUND = 512
 FACE_PROOF_STEP = 1e-3
 FACE_PROOF_POINTS = 50000
 FACE_PROOF_RADII = (0.5, 2.0, 10.0, 100.0, 900.0)
-#: Hyperplane values (points times hyperplanes) the proof holds at once: 8 MB.
+#: Hyperplane values (points times hyperplanes) per batch of the proof's ball stage: 8 MB an array, about
+#: 30 MB with its temporaries.
 FACE_PROOF_VALUES = 1_000_000
 
 
@@ -286,14 +288,18 @@ def _surely_more_faces(G, c, allowed, bound: float, scale: float, max_patterns: 
     The points are drawn around vertices of the arrangement first (where 2^d faces meet), then in balls
     about the origin. Measured at 8x8 / 6 (tan(beta) = 0.6, mu = 0.2176): 3 starts have more than 4096
     faces (16 to 24 hyperplanes in 7 dimensions); all 3 are proved around 91 to 181 vertices in about
-    0.01 s each, against 0.7 to 1.7 s of enumeration (the balls alone proved 2, in 0.1 s each)."""
+    0.01 s each, against 0.7 to 1.7 s of enumeration (the balls alone proved 2, in 0.1 s each). The gate
+    uses the rank of the hyperplanes' normals (Buck's bound holds in their span), so that parallel or
+    coincident hyperplanes do not open it; a proof that fails costs about 0.1 s at 16 hyperplanes in 7
+    dimensions and up to about 1 s at 200 in 20, and stops early when a radius finds no new face."""
     if any(0 in a for a in allowed):
         return False
     K, d = G.shape
-    if sum(math.comb(K, i) for i in range(min(d, K) + 1)) < max_patterns:
+    r = int(np.linalg.matrix_rank(G))  # the arrangement is one in R^r times a flat factor
+    if sum(math.comb(K, i) for i in range(min(r, K) + 1)) < max_patterns:
         return False
     rng = np.random.default_rng(0)
-    clearance = FACE_PROOF_CLEARANCE * scale
+    clearance = FACE_PROOF_CLEARANCE * max(scale, 1.0)  # and never below 1e-4: HiGHS's tolerances are 1e-7
     seen: set[bytes] = set()
 
     def proved(points) -> bool:
@@ -318,12 +324,15 @@ def _surely_more_faces(G, c, allowed, bound: float, scale: float, max_patterns: 
                 return True
     batch = max(1, min(FACE_PROOF_POINTS, FACE_PROOF_VALUES // K))  # at most FACE_PROOF_VALUES values at once
     for radius in FACE_PROOF_RADII:
+        before = len(seen)
         for start in range(0, FACE_PROOF_POINTS, batch):
             n = min(batch, FACE_PROOF_POINTS - start)
             u = rng.standard_normal((n, d))
             u *= (radius * scale / np.linalg.norm(u, axis=1))[:, None] * rng.random((n, 1)) ** (1.0 / d)
             if proved(u):
                 return True
+        if len(seen) == before:  # a whole radius found no new face: the larger ones will not either
+            return False
     return False
 
 
