@@ -24,6 +24,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from sbopt.configuration import Configuration
+from sbopt.linear import is_symbolic
 
 __all__ = ["Geometry", "node_positions", "geometry", "edge_advances"]
 
@@ -40,19 +41,15 @@ class Geometry:
 
 
 def _sqrt(x):
-    if type(x).__module__.startswith("casadi"):
+    if is_symbolic(x):
         import casadi as ca
 
         return ca.sqrt(x)
     return float(np.sqrt(x))
 
 
-def _is_casadi(x) -> bool:
-    return type(x).__module__.startswith("casadi")
-
-
 def _is_sx(x) -> bool:
-    return _is_casadi(x) and type(x).__name__ == "SX"
+    return is_symbolic(x) and type(x).__name__ == "SX"
 
 
 _FORMS: dict = {}
@@ -92,7 +89,7 @@ def _apply(formula, args) -> tuple:
     (The statics' friction terms so made were not the same to the last bit: one e of 26 at frictional
     6x6 / 4 moved by 1e-15 and a path at 8x8 / 6 took 327 IPOPT iterations instead of 279, so they stay
     written out.)"""
-    if any(_is_sx(x) for x in args) and not any(_is_casadi(x) and not _is_sx(x) for x in args):
+    if any(_is_sx(x) for x in args) and not any(is_symbolic(x) and not _is_sx(x) for x in args):
         return tuple(_form(formula, len(args))(*args))
     return formula(*args)  # numbers, or MX (an SX function called on MX would make a call node instead)
 

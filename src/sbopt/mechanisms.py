@@ -331,7 +331,7 @@ def _surely_more_faces(G, c, allowed, bound: float, scale: float, max_patterns: 
             u *= (radius * scale / np.linalg.norm(u, axis=1))[:, None] * rng.random((n, 1)) ** (1.0 / d)
             if proved(u):
                 return True
-        if len(seen) == before:  # a whole radius found no new face: the larger ones will not either
+        if len(seen) == before:  # a whole radius found no new face: give up (time only; the enumeration decides)
             return False
     return False
 
@@ -365,10 +365,10 @@ def faces(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096, tolerances: To
     G, c, allowed = _distinct_hyperplanes(rows, allowed, tolerances.hyperplane)
     scale = max(zero_tol * 1e9, np.max(np.abs(c)), TINY)
     bound = 1e3 * scale
+    too_many = RuntimeError(f"more than {max_patterns} slip-sign patterns: the layout has too many free "
+                            "velocity modes")
     if _surely_more_faces(G, c, allowed, bound, scale, max_patterns):
-        raise RuntimeError(
-            f"more than {max_patterns} slip-sign patterns: the layout has too many free velocity modes"
-        )
+        raise too_many
     leaves: list[tuple[list[int], tuple]] = []  # (pattern, its margin LP's point and margin)
     margin_lp = _MarginLP(G, c, bound, scale)
 
@@ -398,9 +398,7 @@ def faces(v0, Z, D, W, zero_tol: float, max_patterns: int = 4096, tolerances: To
 
     dfs([], None, False)
     if len(leaves) >= max_patterns:
-        raise RuntimeError(
-            f"more than {max_patterns} slip-sign patterns: the layout has too many free velocity modes"
-        )
+        raise too_many
     if not leaves:
         return Faces(v0_user, Z, (v0_user,), D, W, zero_user)
     return Faces(v0_user, Z, tuple(unit * (v0 + Z @ r[0]) for _, r in leaves), D=D, W=W, zero_tol=zero_user,

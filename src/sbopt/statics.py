@@ -192,34 +192,27 @@ def _lp(A: np.ndarray, b: np.ndarray, layout: ForceLayout, force_scale: float,
     lateral wall's given normal force allows, is a force and is scaled too); ``N >= 0`` as column
     bounds; cost: the compressing-wall forces (least ``sigma_yy``). ``system``: the balance ``A`` was
     made from (numeric); the LP then carries its nonzeros column by column (:attr:`sbopt.lp.LP.columns`)."""
-    n = layout.size
-    m = A.shape[0]
-    rows, up = [], []
-    trip = [], [], []
+    n, m = layout.size, A.shape[0]
+    cr, cc, cv, up = [], [], [], []  # the cone rows' entries (row, column, value) and their upper bounds
     for jt, jn, coef, const in layout.cones:
         for sg in (1.0, -1.0):
-            row = np.zeros(n)
-            row[jt] = sg
-            trip[0].append(m + len(rows))
-            trip[1].append(jt)
-            trip[2].append(sg)
+            k = m + len(up)
+            cr.append(k), cc.append(jt), cv.append(sg)
             if jn >= 0:
-                row[jn] -= float(coef)
-                trip[0].append(m + len(rows))
-                trip[1].append(jn)
-                trip[2].append(-float(coef))
-            rows.append(row)
+                cr.append(k), cc.append(jn), cv.append(-float(coef))
             up.append(float(const) / force_scale)
-    M = np.vstack([A] + rows) if rows else A
+    cr, cc, cv = np.asarray(cr, int), np.asarray(cc, int), np.asarray(cv, float)
+    cones = np.zeros((len(up), n))
+    np.add.at(cones, (cr - m, cc), cv)
+    M = np.vstack([A, cones]) if up else A
     c = np.zeros(n)
     c[layout.n_segments : layout.n_segments + len(layout.comp)] = 1.0
     lower = np.full(n, -np.inf)
     lower[list(layout.nonnegative)] = 0.0
     columns = None
     if isinstance(system, LinearSystem):  # (a stand-in with only matrix() and rhs gets the dense way)
-        columns = columns_of(np.concatenate([system.rows, np.asarray(trip[0], int)]),
-                             np.concatenate([system.cols, np.asarray(trip[1], int)]),
-                             np.concatenate([np.asarray(system.vals, float), np.asarray(trip[2], float)]), M.shape)
+        columns = columns_of(np.concatenate([system.rows, cr]), np.concatenate([system.cols, cc]),
+                             np.concatenate([np.asarray(system.vals, float), cv]), M.shape)
     return LP(c, M, np.concatenate([b, np.full(len(up), -np.inf)]), np.concatenate([b, up]), lower,
               np.full(n, np.inf), columns)
 
