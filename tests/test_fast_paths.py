@@ -170,3 +170,122 @@ def test_the_symbolic_geometry_is_the_written_out_one_bit_for_bit(family):
         Lx_, Ly_ = rng.uniform(0.5, 3.0, 2)
         c, d = np.asarray(f(x, Lx_, Ly_)).ravel(), np.asarray(r(x, Lx_, Ly_)).ravel()
         assert np.array_equal(a, b) and np.array_equal(c, d)
+
+
+def _symbolic_configuration(family, frictional_signs=False):
+    """A family's reference layout at its start and its geometry as CasADi expressions of the parameters."""
+    import casadi as ca
+
+    from sbopt.geometry import geometry
+    from sbopt.scene import Box
+
+    th, Lx, Ly = ca.SX.sym("th", family.n_params), ca.SX.sym("Lx"), ca.SX.sym("Ly")
+    ref = family.configuration(family.theta0, Box(1.0, 0.6))
+    g = geometry(ref, family.build([th[i] for i in range(family.n_params)], Lx, Ly), Lx, Ly)
+    return th, Lx, Ly, ref, g
+
+
+@pytest.mark.parametrize("family", [lattice(3, 2), path_family(("right", "top", "left"), "BL", "BR"), x_pattern()],
+                         ids=lambda f: f.name)
+def test_the_symbolic_statics_is_the_numeric_one_bit_for_bit(family):
+    """SECOND METHOD: the statics assembled from numbers (the scalar formulas, operation by operation) at
+    the same geometry. The CasADi statics makes its friction terms for all segments at once; evaluated,
+    every coefficient and right-hand side is the numeric one exactly, for slip signs with zeros (static
+    friction variables) and frictional wall contacts, and the force layout is the same."""
+    import casadi as ca
+
+    from sbopt.statics import statics_system
+
+    th, Lx, Ly, ref, g = _symbolic_configuration(family)
+    mu, mu_w, sxx = ca.SX.sym("mu"), ca.SX.sym("mu_w"), ca.SX.sym("sxx")
+    topo = ref.topology
+    rng = np.random.default_rng(5)
+    lo, hi = np.asarray(family.lower, float), np.asarray(family.upper, float)
+    geo_f = ca.Function("geo", [th, Lx, Ly], [ca.vertcat(*[ca.SX(c) for k in range(len(g.lengths))
+                                                           for c in (*g.tangents[k], *g.normals[k])],
+                                               *[ca.SX(c) for c in g.contact_lengths])])
+    K, C = len(topo.segments), len(topo.contacts)
+    for trial in range(6):
+        seg_s = rng.choice([-1, 0, 1], K) if trial % 2 else rng.choice([-1, 1], K)
+        con_s = rng.choice([-1, 0, 1], C)
+        fr = trial >= 2
+        sym, lay = statics_system(topo, g.normals, g.tangents, g.contact_lengths, seg_s, con_s, mu, mu_w, sxx, fr)
+        F = ca.Function("F", [th, Lx, Ly, mu, mu_w, sxx], [ca.SX(sym.vals), ca.SX(sym.rhs)])
+        x = lo + (hi - lo) * rng.uniform(0.2, 0.8, family.n_params) if family.n_params else np.zeros(0)
+        box, scene = rng.uniform(0.5, 3.0, 2), (0.2176, 0.12, 1.7)
+        nums = np.asarray(geo_f(x, *box)).ravel()
+        tn = [(nums[4 * k], nums[4 * k + 1]) for k in range(K)]
+        nn = [(nums[4 * k + 2], nums[4 * k + 3]) for k in range(K)]
+        cl = list(nums[4 * K:])
+        num, lay2 = statics_system(topo, nn, tn, cl, seg_s, con_s, *scene, fr)
+        vals, rhs = (np.asarray(v).ravel() for v in F(x, *box, *scene))
+        assert (lay.n_segments, lay.comp, lay.static) == (lay2.n_segments, lay2.comp, lay2.static)
+        assert [c[:2] for c in lay.cones] == [c[:2] for c in lay2.cones]  # (their coefficients: mu, mu_w)
+        assert np.array_equal(sym.rows, num.rows) and np.array_equal(sym.cols, num.cols)
+        assert np.array_equal(vals, np.asarray(num.vals, float)) and np.array_equal(rhs, np.asarray(num.rhs, float))
+
+
+def _written_out_segment_rows(reference, geo, mechanism, dv, f, mu, angle_margin):
+    """SECOND METHOD: the NLP's per-segment rows, dissipation and angles written out segment by segment, as
+    ``sbopt.nlp.problem.full_problem`` had them before it made each formula for all segments at once."""
+    import casadi as ca
+
+    rows, lo, hi = [], [], []
+    for k, s in enumerate(mechanism.segment_signs):
+        if s != 0:
+            ty, tx = geo.tangents[k][1], geo.tangents[k][0]
+            sy = float(np.sign(reference.tangents[k][1]) or 1.0)
+            sx = float(np.sign(reference.tangents[k][0]) or 1.0)
+            rows += [s * dv[k], sy * ty - mu * sx * tx]
+            lo += [0.0, angle_margin]
+            hi += [ca.inf, ca.inf]
+        else:
+            rows.append(dv[k])
+            lo.append(0.0)
+            hi.append(0.0)
+    edot = 0.0
+    for k, s in enumerate(mechanism.segment_signs):
+        if s != 0:
+            edot = edot + mu * f[k] * s * dv[k]
+    angles = ca.vertcat(*[ca.atan2(ca.fabs(t[1]), ca.fabs(t[0])) for t in geo.tangents])
+    return ca.vertcat(*rows), lo, hi, edot, angles
+
+
+@pytest.mark.parametrize("family", [lattice(3, 2), path_family(("right", "top", "left"), "BL", "BR")],
+                         ids=lambda f: f.name)
+def test_the_nlp_segment_rows_are_the_written_out_ones_bit_for_bit(family):
+    """The NLP's slip-sign and steepness rows, its dissipation and its angles, made for all segments at
+    once, are the written-out formulas' numbers exactly (rows, bounds, and the rows' Jacobian), for slip
+    signs with zeros; the rows sit in the same order (IPOPT's iterates depend on it)."""
+    import casadi as ca
+
+    from sbopt.kinematics import slip_system
+    from sbopt.nlp.problem import Mechanism, full_problem
+    from sbopt.tolerances import DEFAULT
+
+    ref = family.configuration(family.theta0, Scene.from_aspect(0.6, mu=0.2176).box)
+    K, C = len(ref.segments), len(ref.topology.contacts)
+    rng = np.random.default_rng(11)
+    for seg_s in (tuple(int(x) for x in rng.choice([-1, 1], K)), tuple(int(x) for x in rng.choice([-1, 0, 1], K))):
+        mech = Mechanism(seg_s, (0,) * C, False)
+        fp = full_problem(family, ref, mech)
+        mu, Lx, Ly = fp.p[0], fp.p[3], fp.p[4]
+        from sbopt.geometry import geometry
+
+        geo = geometry(ref, family.build([fp.theta[i] for i in range(family.n_params)], Lx, Ly), Lx, Ly)
+        dv = slip_system(ref.topology, geo.tangents).residual(fp.v)
+        rows, lo, hi, edot, angles = _written_out_segment_rows(ref, geo, mech, dv, fp.f, mu, DEFAULT.angle_margin)
+        n_kin = 2 * 0 + C + K  # the kinematic rows come first, then the statics' 2 per domain, then these
+        start = n_kin + 2 * ref.topology.n_domains
+        ours = fp.G[start:start + rows.shape[0]]
+        assert np.array_equal(fp.lbg[start:start + rows.shape[0]], lo)
+        assert np.array_equal(fp.ubg[start:start + rows.shape[0]], hi)
+        x = ca.vertcat(fp.theta, fp.v, fp.f)
+        e_ref = edot / (fp.p[2] * Lx * Ly)
+        F = ca.Function("F", [x, fp.p], [ours, ca.jacobian(ours, x), fp.e, fp.angles])
+        R = ca.Function("R", [x, fp.p], [rows, ca.jacobian(rows, x), e_ref, angles])
+        for _ in range(5):
+            xv = np.concatenate([rng.uniform(0.2, 0.8, family.n_params), rng.uniform(-1, 1, x.shape[0] - family.n_params)])
+            pv = np.array([0.2176, 0.0, 1.0, *rng.uniform(0.5, 3.0, 2)])
+            for a, b in zip(F(xv, pv), R(xv, pv)):
+                assert np.array_equal(np.asarray(ca.DM(a).full()), np.asarray(ca.DM(b).full()))

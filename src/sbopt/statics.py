@@ -30,7 +30,7 @@ from typing import Iterable
 import numpy as np
 
 from sbopt.configuration import Topology
-from sbopt.linear import LinearSystem
+from sbopt.linear import LinearSystem, is_symbolic
 from sbopt.lp import LP
 from sbopt.lp import columns_of, first_proof, least_norm
 from sbopt.lp import solve as solve_lp
@@ -97,14 +97,25 @@ def statics_system(
         static.append((kind, idx))
         return n_base + len(static) - 1
 
+    friction = None
+    if K and (is_symbolic(tangents[0][0]) or is_symbolic(normals[0][0]) or is_symbolic(mu)):
+        # CasADi: each formula made for all segments at once (one operation from Python instead of one per
+        # segment, each about 13 us with a number in it), with the nodes the scalar formulas below give
+        import casadi as ca
+
+        col = ca.vertcat
+        mus = mu * ca.DM([float(int(x)) for x in seg_signs])
+        nx_all, ny_all = -col(*[n[0] for n in normals]), -col(*[n[1] for n in normals])
+        friction = (nx_all + mus * col(*[t[0] for t in tangents]), ny_all + mus * col(*[t[1] for t in tangents]),
+                    nx_all, ny_all)
     for k, (a, b) in enumerate(topo.segments):
-        nx_, ny_ = normals[k][0], normals[k][1]
         tx, ty = tangents[k][0], tangents[k][1]
         s = int(seg_signs[k])
         if s != 0:
-            cx, cy = -nx_ + mu * s * tx, -ny_ + mu * s * ty
+            cx, cy = ((friction[0][k], friction[1][k]) if friction is not None else
+                      (-normals[k][0] + mu * s * tx, -normals[k][1] + mu * s * ty))
         else:
-            cx, cy = -nx_, -ny_
+            cx, cy = (friction[2][k], friction[3][k]) if friction is not None else (-normals[k][0], -normals[k][1])
             j = new_static("segment", k)
             entries += [(2 * a, j, tx), (2 * a + 1, j, ty), (2 * b, j, -tx), (2 * b + 1, j, -ty)]
             cones.append((j, k, mu, 0.0))

@@ -201,16 +201,37 @@ def full_problem(family: Family, reference: Configuration, mechanism: Mechanism,
     add(kinematic_system(topo, geo.normals, Lx / 2, Ly / 2).residual(v), 0.0, 0.0)
     add(stat.residual(f), 0.0, 0.0)
     dv = slip_system(topo, geo.tangents).residual(v)
-    for k, s in enumerate(mechanism.segment_signs):
-        if s != 0:
-            add(s * dv[k], 0.0, ca.inf)
-            ty, tx = geo.tangents[k][1], geo.tangents[k][0]
-            # Python floats: a numpy scalar times a CasADi symbol takes numpy's slower way to CasADi
-            sy = float(np.sign(reference.tangents[k][1]) or 1.0)
-            sx = float(np.sign(reference.tangents[k][0]) or 1.0)
-            add(sy * ty - mu * sx * tx, angle_margin, ca.inf)
-        else:
-            add(dv[k], 0.0, 0.0)
+    signs = np.asarray(mechanism.segment_signs, int)
+    slide = np.flatnonzero(signs != 0).tolist()
+    tx_all = ca.vertcat(*[t[0] for t in geo.tangents]) if len(signs) else ca.SX.zeros(0, 1)
+    ty_all = ca.vertcat(*[t[1] for t in geo.tangents]) if len(signs) else ca.SX.zeros(0, 1)
+    if len(signs):
+        # per segment, in order: s dv >= 0 and sy ty - mu sx tx >= angle_margin when it slides, dv = 0 when it
+        # sticks. Each formula is made for all segments at once (one CasADi operation from Python instead of
+        # one per segment, about 13 us each) with the nodes the scalar formulas give, then put in that order
+        ref_t = np.asarray(reference.tangents, float).reshape(-1, 2)
+        s_sl = ca.DM([float(x) for x in signs[slide]])
+        sy = ca.DM([float(np.sign(ref_t[k, 1]) or 1.0) for k in slide])
+        sx = ca.DM([float(np.sign(ref_t[k, 0]) or 1.0) for k in slide])
+        dv_sl = dv[slide]
+        rows = ca.vertcat(s_sl * dv_sl, sy * ty_all[slide] - (mu * sx) * tx_all[slide],
+                          dv[np.flatnonzero(signs == 0).tolist()])
+        order, lo_rows, hi_rows = [], [], []
+        n_sl, i_sl, i_st = len(slide), 0, 0
+        for k, sg in enumerate(signs):
+            if sg != 0:
+                order += [i_sl, n_sl + i_sl]
+                lo_rows += [0.0, angle_margin]
+                hi_rows += [ca.inf, ca.inf]
+                i_sl += 1
+            else:
+                order.append(2 * n_sl + i_st)
+                lo_rows.append(0.0)
+                hi_rows.append(0.0)
+                i_st += 1
+        g.append(rows[order])
+        lbg.extend(lo_rows)
+        ubg.extend(hi_rows)
     w = wall_slip_system(topo).residual(v)
     if fr:
         for c, s in enumerate(mechanism.contact_signs):
@@ -225,9 +246,10 @@ def full_problem(family: Family, reference: Configuration, mechanism: Mechanism,
         add_topology(add, reference, geo.nodes, Lx, Ly)
 
     edot = 0.0
-    for k, s in enumerate(mechanism.segment_signs):
-        if s != 0:
-            edot = edot + mu * f[k] * s * dv[k]
+    if slide:
+        terms = ((mu * f[slide]) * s_sl) * dv_sl  # mu N_k s_k dv_k, summed in the segments' order
+        for i in range(len(slide)):
+            edot = edot + terms[i]
     if fr:
         for c, (d, wall) in enumerate(topo.contacts):
             s = mechanism.contact_signs[c]
@@ -240,7 +262,7 @@ def full_problem(family: Family, reference: Configuration, mechanism: Mechanism,
     sigma_yy = (ca.sum1(ca.vertcat(*[f[i] for i in comp])) if comp else 0.0) / (2 * Lx)
     G = ca.vertcat(*g) if g else ca.SX.zeros(0, 1)
     obj = (sigma_yy / sxx - 1.0) if objective == "stress" else e
-    angles = ca.vertcat(*[ca.atan2(ca.fabs(t[1]), ca.fabs(t[0])) for t in geo.tangents])
+    angles = ca.atan2(ca.fabs(ty_all), ca.fabs(tx_all))
     return FullProblem(th, v, f, p, G, np.array(lbg, float), np.array(ubg, float), ca.SX(obj), ca.SX(e),
                        ca.SX(sigma_yy), ca.SX(dv), ca.SX(w), angles, layout)
 
