@@ -275,7 +275,7 @@ def test_the_nlp_segment_rows_are_the_written_out_ones_bit_for_bit(family):
         geo = geometry(ref, family.build([fp.theta[i] for i in range(family.n_params)], Lx, Ly), Lx, Ly)
         dv = slip_system(ref.topology, geo.tangents).residual(fp.v)
         rows, lo, hi, edot, angles = _written_out_segment_rows(ref, geo, mech, dv, fp.f, mu, DEFAULT.angle_margin)
-        n_kin = 2 * 0 + C + K  # the kinematic rows come first, then the statics' 2 per domain, then these
+        n_kin = C + K  # the kinematic rows come first, then the statics' 2 per domain, then these
         start = n_kin + 2 * ref.topology.n_domains
         ours = fp.G[start:start + rows.shape[0]]
         assert np.array_equal(fp.lbg[start:start + rows.shape[0]], lo)
@@ -285,7 +285,8 @@ def test_the_nlp_segment_rows_are_the_written_out_ones_bit_for_bit(family):
         F = ca.Function("F", [x, fp.p], [ours, ca.jacobian(ours, x), fp.e, fp.angles])
         R = ca.Function("R", [x, fp.p], [rows, ca.jacobian(rows, x), e_ref, angles])
         for _ in range(5):
-            xv = np.concatenate([rng.uniform(0.2, 0.8, family.n_params), rng.uniform(-1, 1, x.shape[0] - family.n_params)])
+            n_th = family.n_params
+            xv = np.concatenate([rng.uniform(0.2, 0.8, n_th), rng.uniform(-1, 1, x.shape[0] - n_th)])
             pv = np.array([0.2176, 0.0, 1.0, *rng.uniform(0.5, 3.0, 2)])
             for a, b in zip(F(xv, pv), R(xv, pv)):
                 assert np.array_equal(np.asarray(ca.DM(a).full()), np.asarray(ca.DM(b).full()))
