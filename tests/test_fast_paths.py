@@ -12,7 +12,7 @@ from sbopt import evaluate as evaluate_module
 from sbopt import statics
 from sbopt.arrangement import ConfigurationError
 from sbopt.evaluate import evaluate
-from sbopt.families import lattice, path_family, x_pattern
+from sbopt.families import diagonal, lattice, path_family, x_pattern
 from sbopt.scene import Scene
 
 SCENES = [Scene.from_aspect(0.6, mu=0.2176), Scene.from_aspect(1.2, mu=0.226, wall_friction=0.12),
@@ -172,7 +172,7 @@ def test_the_symbolic_geometry_is_the_written_out_one_bit_for_bit(family):
         assert np.array_equal(a, b) and np.array_equal(c, d)
 
 
-def _symbolic_configuration(family, frictional_signs=False):
+def _symbolic_configuration(family):
     """A family's reference layout at its start and its geometry as CasADi expressions of the parameters."""
     import casadi as ca
 
@@ -185,8 +185,27 @@ def _symbolic_configuration(family, frictional_signs=False):
     return th, Lx, Ly, ref, g
 
 
-@pytest.mark.parametrize("family", [lattice(3, 2), path_family(("right", "top", "left"), "BL", "BR"), x_pattern()],
-                         ids=lambda f: f.name)
+def test_the_statics_of_numeric_geometry_stays_numeric_with_a_symbolic_mu():
+    """Numbers where the statics has only numbers: with every segment sticking (no mu in the balance) and
+    numeric geometry, the balance is a numeric system even when mu is a CasADi symbol (its matrix exists),
+    the same numbers as with a numeric mu."""
+    import casadi as ca
+
+    from sbopt.statics import statics_system
+
+    sc = Scene.from_aspect(0.6, mu=0.2176)
+    cfg = lattice(2, 1).configuration(lattice(2, 1).theta0, sc.box)
+    topo = cfg.topology
+    K, C = len(topo.segments), len(topo.contacts)
+    args = (topo, cfg.normals, cfg.tangents, cfg.contact_lengths, np.zeros(K, int), np.zeros(C, int))
+    sym, _ = statics_system(*args, ca.SX.sym("mu"), 0.0, 1.0, False)
+    num, _ = statics_system(*args, 0.2176, 0.0, 1.0, False)
+    assert not sym.symbolic
+    assert np.array_equal(sym.matrix(), num.matrix()) and np.array_equal(sym.rhs, num.rhs)
+
+
+@pytest.mark.parametrize("family", [lattice(3, 2), path_family(("right", "top", "left"), "BL", "BR"), x_pattern(),
+                                    diagonal()], ids=lambda f: f.name)
 def test_the_symbolic_statics_is_the_numeric_one_bit_for_bit(family):
     """SECOND METHOD: the statics assembled from numbers (the scalar formulas, operation by operation) at
     the same geometry. The CasADi statics makes its friction terms for all segments at once; evaluated,
@@ -251,14 +270,16 @@ def _written_out_segment_rows(reference, geo, mechanism, dv, f, mu, angle_margin
     return ca.vertcat(*rows), lo, hi, edot, angles
 
 
-@pytest.mark.parametrize("family", [lattice(3, 2), path_family(("right", "top", "left"), "BL", "BR")],
+@pytest.mark.parametrize("family", [lattice(3, 2), path_family(("right", "top", "left"), "BL", "BR"), diagonal()],
                          ids=lambda f: f.name)
 def test_the_nlp_segment_rows_are_the_written_out_ones_bit_for_bit(family):
     """The NLP's slip-sign and steepness rows, its dissipation and its angles, made for all segments at
     once, are the written-out formulas' numbers exactly (rows, bounds, and the rows' Jacobian), for slip
-    signs with zeros; the rows sit in the same order (IPOPT's iterates depend on it)."""
+    signs all sliding, with zeros, and all sticking (the diagonal: one segment, where CasADi's empty
+    selections of a 1 x 1 column are 1 x 0); the rows sit in the same order (IPOPT's iterates depend on it)."""
     import casadi as ca
 
+    from sbopt.geometry import geometry
     from sbopt.kinematics import slip_system
     from sbopt.nlp.problem import Mechanism, full_problem
     from sbopt.tolerances import DEFAULT
@@ -266,12 +287,11 @@ def test_the_nlp_segment_rows_are_the_written_out_ones_bit_for_bit(family):
     ref = family.configuration(family.theta0, Scene.from_aspect(0.6, mu=0.2176).box)
     K, C = len(ref.segments), len(ref.topology.contacts)
     rng = np.random.default_rng(11)
-    for seg_s in (tuple(int(x) for x in rng.choice([-1, 1], K)), tuple(int(x) for x in rng.choice([-1, 0, 1], K))):
+    for seg_s in (tuple(int(x) for x in rng.choice([-1, 1], K)), tuple(int(x) for x in rng.choice([-1, 0, 1], K)),
+                  (0,) * K):
         mech = Mechanism(seg_s, (0,) * C, False)
         fp = full_problem(family, ref, mech)
         mu, Lx, Ly = fp.p[0], fp.p[3], fp.p[4]
-        from sbopt.geometry import geometry
-
         geo = geometry(ref, family.build([fp.theta[i] for i in range(family.n_params)], Lx, Ly), Lx, Ly)
         dv = slip_system(ref.topology, geo.tangents).residual(fp.v)
         rows, lo, hi, edot, angles = _written_out_segment_rows(ref, geo, mech, dv, fp.f, mu, DEFAULT.angle_margin)

@@ -98,9 +98,11 @@ def statics_system(
         return n_base + len(static) - 1
 
     friction = None
-    if K and (is_symbolic(tangents[0][0]) or is_symbolic(normals[0][0]) or is_symbolic(mu)):
-        # CasADi: each formula made for all segments at once (one operation from Python instead of one per
-        # segment, each about 13 us with a number in it), with the nodes the scalar formulas below give
+    if K and (is_symbolic(tangents[0][0]) or is_symbolic(normals[0][0])):
+        # CasADi geometry: each formula made for all segments at once (one operation from Python instead of one
+        # per segment, each about 13 us with a number in it), with the nodes the scalar formulas below give.
+        # Numeric geometry keeps the scalar formulas, whatever mu is: its coefficients then stay numbers
+        # wherever they can (a layout whose segments all stick has no mu in them)
         import casadi as ca
 
         col = ca.vertcat

@@ -213,9 +213,9 @@ def full_problem(family: Family, reference: Configuration, mechanism: Mechanism,
         s_sl = ca.DM([float(x) for x in signs[slide]])
         sy = ca.DM([float(np.sign(ref_t[k, 1]) or 1.0) for k in slide])
         sx = ca.DM([float(np.sign(ref_t[k, 0]) or 1.0) for k in slide])
-        dv_sl = dv[slide]
-        rows = ca.vertcat(s_sl * dv_sl, sy * ty_all[slide] - (mu * sx) * tx_all[slide],
-                          dv[np.flatnonzero(signs == 0).tolist()])
+        dv_sl = dv[slide, 0]  # two indices: a column even for one segment (dv[[]] of a 1x1 is 1x0)
+        rows = ca.vertcat(s_sl * dv_sl, sy * ty_all[slide, 0] - (mu * sx) * tx_all[slide, 0],
+                          dv[np.flatnonzero(signs == 0).tolist(), 0])
         order, lo_rows, hi_rows = [], [], []
         n_sl, i_sl, i_st = len(slide), 0, 0
         for k, sg in enumerate(signs):
@@ -247,7 +247,7 @@ def full_problem(family: Family, reference: Configuration, mechanism: Mechanism,
 
     edot = 0.0
     if slide:
-        terms = ((mu * f[slide]) * s_sl) * dv_sl  # mu N_k s_k dv_k, summed in the segments' order
+        terms = ((mu * f[slide, 0]) * s_sl) * dv_sl  # mu N_k s_k dv_k, summed in the segments' order
         for i in range(len(slide)):
             edot = edot + terms[i]
     if fr:
