@@ -281,22 +281,18 @@ def test_a_restoration_cap_reaches_ipopt():
 
 
 def test_a_start_that_is_not_realizable_gets_one_capped_pass(monkeypatch):
-    """A start whose mechanism no force layout realizes gets one IPOPT pass, with its caps handed to
-    the solver (the iteration cap, the restoration cap and the soft restoration's), and a failed result
-    names the cap that ended it: fewer iterations than the iteration cap mean the restoration cap did."""
+    """A start whose mechanism no force layout realizes gets one IPOPT pass, with both caps handed to
+    the solver (the iteration cap and the restoration cap), and a failed result names the cap that
+    ended it: fewer iterations than the iteration cap mean the restoration cap did."""
     from sbopt.nlp import method
     from sbopt.nlp.problem import FamilyNLP
 
     calls = []
     orig = FamilyNLP.solve
 
-    def spy(self, scene, x0, rounds=3, polish=True, max_iter=None, max_resto_iter=None, exact_first=False,
-            max_soft_resto_iter=None):
-        calls.append((rounds, max_iter, max_resto_iter, max_soft_resto_iter))
-        out = orig(self, scene, x0, rounds, polish, max_iter, max_resto_iter, exact_first, max_soft_resto_iter)
-        if max_iter is not None:  # the pass ran on a solver compiled with all three caps
-            assert (False, False, max_iter, max_resto_iter, max_soft_resto_iter) in self.solvers._solvers
-        return out
+    def spy(self, scene, x0, rounds=3, polish=True, max_iter=None, max_resto_iter=None, exact_first=False):
+        calls.append((rounds, max_iter, max_resto_iter))
+        return orig(self, scene, x0, rounds, polish, max_iter, max_resto_iter, exact_first)
 
     monkeypatch.setattr(FamilyNLP, "solve", spy)
     sc = Scene.from_aspect(0.6, mu=0.2176)
@@ -304,8 +300,7 @@ def test_a_start_that_is_not_realizable_gets_one_capped_pass(monkeypatch):
     start = evaluate(sc, fam.configuration(fam.theta0, sc.box))
     assert not start.realizable  # the premise: the default start is not realizable
     res = FamilySolver(fam, check_failed=False).solve(sc)
-    assert calls[0] == (1, method.UNREALIZABLE_START_ITER, method.UNREALIZABLE_START_RESTO,
-                        method.UNREALIZABLE_START_SOFT_RESTO)
+    assert calls[0] == (1, method.UNREALIZABLE_START_ITER, method.UNREALIZABLE_START_RESTO)
     if res.status == "Maximum_Iterations_Exceeded":
         cap = "restoration iterations" if res.iterations < method.UNREALIZABLE_START_ITER else "iterations (the cap"
         assert any(cap in n for n in res.notes), res.notes

@@ -46,7 +46,7 @@ from sbopt.scene import Scene
 from sbopt.tolerances import DEFAULT, TINY, Tolerances
 
 __all__ = ["FamilySolver", "optimize", "SYMMETRY_MODES", "START_FACES", "UNREALIZABLE_START_ITER", "EXACT_CHECK_VARS",
-           "UNREALIZABLE_START_RESTO", "UNREALIZABLE_START_SOFT_RESTO"]
+           "UNREALIZABLE_START_RESTO"]
 
 SYMMETRY_MODES = ("auto", "require", "off")
 
@@ -65,14 +65,6 @@ UNREALIZABLE_START_ITER = 200
 #: start that is not realizable is where IPOPT restores feasibility for long stretches, at several times
 #: the cost of an ordinary iteration (``docs/nlp.md``, "Effort caps").
 UNREALIZABLE_START_RESTO = 60
-
-#: Successive iterations of IPOPT's soft restoration phase (``max_soft_resto_iters``, IPOPT's default 10)
-#: in that pass: 0 goes to the restoration phase at once when the line search fails. Measured against 10
-#: (session 16, mu = 0.2176 unless said): at 8x8 / 6 and tan(beta) = 0.6 two more families decided, at 2.0
-#: one more, at 0.9 one family's optimum lower (0.578451 -> 0.577408), at 1.2 the same; at 4x4 / 3 (0.5,
-#: 0.9, 1.2, 2.0), frictional 4x4 / 3 (mu = 0.226, mu_w = 0.12, at 0.7 and 1.0) and frictional 6x6 / 4 (0.7)
-#: the same outcomes; none lost anywhere, the CPU within the noise (docs/ranking.md, "Session 16").
-UNREALIZABLE_START_SOFT_RESTO = 0
 
 #: The symmetry-breaking check's first pass takes the exact Hessian on NLPs of at least this many
 #: variables (velocities and forces included), quasi-Newton below. Its start is a push of 0.02 off a
@@ -345,7 +337,7 @@ class FamilySolver:
             if ev.realizable:
                 return nlp.solve(scene, x0, rounds=self.rounds)
             return nlp.solve(scene, x0, rounds=1, max_iter=UNREALIZABLE_START_ITER,
-                             max_resto_iter=UNREALIZABLE_START_RESTO, max_soft_resto_iter=UNREALIZABLE_START_SOFT_RESTO)
+                             max_resto_iter=UNREALIZABLE_START_RESTO)
 
         def again(first: dict, why: str) -> dict:
             # a problem reused from another start or scene keeps the independent equalities chosen there:

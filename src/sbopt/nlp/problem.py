@@ -400,8 +400,7 @@ class FamilyNLP:
         return th if self.reduction is None else self.reduction.expand(th)
 
     def solve(self, scene: Scene, x0: np.ndarray, rounds: int = 3, polish: bool = True,
-              max_iter: int | None = None, max_resto_iter: int | None = None, exact_first: bool = False,
-              max_soft_resto_iter: int | None = None) -> dict:
+              max_iter: int | None = None, max_resto_iter: int | None = None, exact_first: bool = False) -> dict:
         """Solve from ``x0`` with the compiled solvers (:meth:`CompiledSolvers.solve`, whose ``exact_first``
         starts with the exact Hessian) and report the
         point, ``e``, ``sigma_yy``, slips, angles, IPOPT's status and the largest violation of any
@@ -409,7 +408,7 @@ class FamilyNLP:
         (:meth:`CompiledSolvers.solve`), which :meth:`polish` needs."""
         p = scene_parameters(scene)
         x, stats = self.solvers.solve(x0, p, self.lbx, self.ubx, self.lbg, self.ubg, rounds, polish, max_iter,
-                                      max_resto_iter, exact_first, max_soft_resto_iter)
+                                      max_resto_iter, exact_first)
         return self._report(p, x, stats)
 
     def polish(self, scene: Scene, raw: dict) -> dict:

@@ -59,12 +59,11 @@ class CompiledSolvers:
         self._derivatives: dict = {}  # IPOPT's derivative functions of this problem, made by the first solver
 
     def get(self, exact: bool = False, warm: bool = False, max_iter: int | None = None,
-            max_resto_iter: int | None = None, max_soft_resto_iter: int | None = None):
-        """The solver with the exact Hessian or L-BFGS, warm-started or not, with an iteration cap,
+            max_resto_iter: int | None = None):
+        """The solver with the exact Hessian or L-BFGS, warm-started or not, with an iteration cap and
         a cap on successive restoration-phase iterations (IPOPT's ``max_resto_iter``; exceeding it ends
-        the pass as ``Maximum_Iterations_Exceeded``) and one on successive iterations of IPOPT's soft
-        restoration phase (``max_soft_resto_iters``; 0: straight to the restoration phase)."""
-        key = (exact, warm, max_iter, max_resto_iter, max_soft_resto_iter)
+        the pass as ``Maximum_Iterations_Exceeded``)."""
+        key = (exact, warm, max_iter, max_resto_iter)
         if key not in self._solvers:
             opts = dict(self.options)
             if not exact:
@@ -75,11 +74,8 @@ class CompiledSolvers:
                 opts["ipopt.max_iter"] = int(max_iter)
             if max_resto_iter is not None:
                 opts["ipopt.max_resto_iter"] = int(max_resto_iter)
-            if max_soft_resto_iter is not None:
-                opts["ipopt.max_soft_resto_iters"] = int(max_soft_resto_iter)
             tag = (f"{'exact' if exact else 'lbfgs'}{'_warm' if warm else ''}{'' if max_iter is None else max_iter}"
-                   f"{'' if max_resto_iter is None else f'_resto{max_resto_iter}'}"
-                   f"{'' if max_soft_resto_iter is None else f'_soft{max_soft_resto_iter}'}")
+                   f"{'' if max_resto_iter is None else f'_resto{max_resto_iter}'}")
             # the gradient, the constraint Jacobian and (exact) the Lagrangian's Hessian are the same functions
             # for every solver of the problem: made once by CasADi and handed to the next solvers, which then
             # skip their generation (the options differ, the derivatives do not)
@@ -95,15 +91,15 @@ class CompiledSolvers:
 
     def solve(self, x0, p, lbx, ubx, lbg, ubg, rounds: int = 3, polish: bool = True,
               max_iter: int | None = None, max_resto_iter: int | None = None,
-              exact_first: bool = False, max_soft_resto_iter: int | None = None) -> tuple[np.ndarray, dict]:
+              exact_first: bool = False) -> tuple[np.ndarray, dict]:
         """Up to ``rounds`` passes (quasi-Newton, exact Hessian, ...; ``exact_first``: exact Hessian,
         quasi-Newton, ...) until IPOPT reports full convergence, then (``polish``) a warm exact-Hessian
         Newton polish from the converged point when the last pass was a quasi-Newton one (flat minima such
-        as a lattice's cell heights are resolved to the angle accuracy the tests ask for). ``max_iter``,
-        ``max_resto_iter`` and ``max_soft_resto_iter`` cap each pass (not the polish). Returns the point and
-        IPOPT's statistics of the last pass, with the totals ``iter_count`` and ``t_wall_total``, the passes
-        run (``rounds``), whether the last was an exact-Hessian one (``exact_last``) and its multipliers
-        (``lam``, what :meth:`polish` starts from)."""
+        as a lattice's cell heights are resolved to the angle accuracy the tests ask for). ``max_iter`` and
+        ``max_resto_iter`` cap each pass (not the polish). Returns the point and IPOPT's statistics of the
+        last pass, with the totals ``iter_count`` and ``t_wall_total``, the passes run (``rounds``), whether
+        the last was an exact-Hessian one (``exact_last``) and its multipliers (``lam``, what
+        :meth:`polish` starts from)."""
         x = np.clip(np.asarray(x0, float), lbx, ubx)
         iters, t0 = 0, time.perf_counter()
         lam: dict = {}
@@ -111,8 +107,7 @@ class CompiledSolvers:
         k, exact = 0, False
         for k in range(rounds):
             exact = (k % 2 == 1) != bool(exact_first)
-            solver = self.get(exact=exact, max_iter=max_iter, max_resto_iter=max_resto_iter,
-                              max_soft_resto_iter=max_soft_resto_iter)
+            solver = self.get(exact=exact, max_iter=max_iter, max_resto_iter=max_resto_iter)
             sol = solver(x0=x, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **lam)
             stats = solver.stats()
             iters += int(stats.get("iter_count", 0))
