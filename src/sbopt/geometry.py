@@ -87,8 +87,8 @@ def _apply(formula, args) -> tuple:
     (:func:`_form`) when an argument is an SX expression. Measured: the geometry of the 37 failing mirror pairs' 164
     NLPs at 8x8 / 6 2.1 -> 0.6 s, the rankings the same files; a test compares the numbers bit for bit.
     (The statics' friction terms so made were not the same to the last bit: one e of 26 at frictional
-    6x6 / 4 moved by 1e-15 and a path at 8x8 / 6 took 327 IPOPT iterations instead of 279, so they stay
-    written out.)"""
+    6x6 / 4 moved by 1e-15 and a path at 8x8 / 6 took 327 IPOPT iterations instead of 279; they are made
+    as vectors instead, :func:`sbopt.statics.statics_system`.)"""
     if any(_is_sx(x) for x in args) and not any(is_symbolic(x) and not _is_sx(x) for x in args):
         return tuple(_form(formula, len(args))(*args))
     return formula(*args)  # numbers, or MX (an SX function called on MX would make a call node instead)

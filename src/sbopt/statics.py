@@ -97,8 +97,8 @@ def statics_system(
         static.append((kind, idx))
         return n_base + len(static) - 1
 
-    friction = None
-    if K and (is_symbolic(tangents[0][0]) or is_symbolic(normals[0][0])):
+    vector = bool(K) and (is_symbolic(tangents[0][0]) or is_symbolic(normals[0][0]))
+    if vector:
         # CasADi geometry: each formula made for all segments at once (one operation from Python instead of one
         # per segment, each about 13 us with a number in it), with the nodes the scalar formulas below give.
         # Numeric geometry keeps the scalar formulas, whatever mu is: its coefficients then stay numbers
@@ -107,17 +107,16 @@ def statics_system(
 
         col = ca.vertcat
         mus = mu * ca.DM([float(int(x)) for x in seg_signs])
-        nx_all, ny_all = -col(*[n[0] for n in normals]), -col(*[n[1] for n in normals])
-        friction = (nx_all + mus * col(*[t[0] for t in tangents]), ny_all + mus * col(*[t[1] for t in tangents]),
-                    nx_all, ny_all)
+        neg_nx, neg_ny = -col(*[n[0] for n in normals]), -col(*[n[1] for n in normals])  # -n
+        slid_x = neg_nx + mus * col(*[t[0] for t in tangents])  # -n + mu s t
+        slid_y = neg_ny + mus * col(*[t[1] for t in tangents])
     for k, (a, b) in enumerate(topo.segments):
         tx, ty = tangents[k][0], tangents[k][1]
         s = int(seg_signs[k])
         if s != 0:
-            cx, cy = ((friction[0][k], friction[1][k]) if friction is not None else
-                      (-normals[k][0] + mu * s * tx, -normals[k][1] + mu * s * ty))
+            cx, cy = (slid_x[k], slid_y[k]) if vector else (-normals[k][0] + mu * s * tx, -normals[k][1] + mu * s * ty)
         else:
-            cx, cy = (friction[2][k], friction[3][k]) if friction is not None else (-normals[k][0], -normals[k][1])
+            cx, cy = (neg_nx[k], neg_ny[k]) if vector else (-normals[k][0], -normals[k][1])
             j = new_static("segment", k)
             entries += [(2 * a, j, tx), (2 * a + 1, j, ty), (2 * b, j, -tx), (2 * b + 1, j, -ty)]
             cones.append((j, k, mu, 0.0))

@@ -247,9 +247,9 @@ def full_problem(family: Family, reference: Configuration, mechanism: Mechanism,
 
     edot = 0.0
     if slide:
-        terms = ((mu * f[slide, 0]) * s_sl) * dv_sl  # mu N_k s_k dv_k, summed in the segments' order
-        for i in range(len(slide)):
-            edot = edot + terms[i]
+        # mu N_k s_k dv_k, summed in the segments' order: sum1 adds ((t_0 + t_1) + t_2) + ..., as the loop over
+        # the segments did
+        edot = ca.sum1(((mu * f[slide, 0]) * s_sl) * dv_sl)
     if fr:
         for c, (d, wall) in enumerate(topo.contacts):
             s = mechanism.contact_signs[c]
