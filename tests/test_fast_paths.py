@@ -310,3 +310,43 @@ def test_the_nlp_segment_rows_are_the_written_out_ones_bit_for_bit(family):
             pv = np.array([0.2176, 0.0, 1.0, *rng.uniform(0.5, 3.0, 2)])
             for a, b in zip(F(xv, pv), R(xv, pv)):
                 assert np.array_equal(np.asarray(ca.DM(a).full()), np.asarray(ca.DM(b).full()))
+
+
+@pytest.mark.parametrize("family, walls", [(lattice(3, 2), 0.0), (path_family(("top", "bottom"), "BL", "TR"), 0.0),
+                                           (x_pattern(), 0.12)], ids=["lattice 3x2", "path", "X, frictional walls"])
+def test_the_constraint_jacobian_handed_to_ipopt_is_casadis_own(family, walls, monkeypatch):
+    """A built NLP hands IPOPT the kept rows of the Jacobian it made for the rank test, instead of having
+    CasADi differentiate the kept rows again. Second method: the constraint Jacobian CasADi's own
+    ``nlpsol`` makes for the same problem (same sparsity, the same numbers to round-off, at the
+    solution and at random points), for the reduced (symmetric) NLP, the symmetry-breaking check's full
+    NLP, a path and frictional walls; and the lattice's solve reaches its closed-form e."""
+    import casadi as ca
+
+    from sbopt import theory
+    from sbopt.nlp import FamilySolver
+    from sbopt.nlp import cache as nlp_cache
+    from sbopt.nlp.solver import IPOPT_OPTIONS, LBFGS
+
+    monkeypatch.setitem(nlp_cache._STATE, "enabled", False)  # every NLP built here, none read back
+    scene = Scene.from_aspect(1.0 if walls else 0.6, mu=0.226 if walls else 0.2176, wall_friction=walls)
+    solver = FamilySolver(family)
+    res = solver.solve(scene)
+    assert res.success
+    if family.kind == "lattice":  # closed form: uniform cells, bands at atan((q / r) tan(beta)) (the paper)
+        s = theory.stress_ratio(theory.lattice_angle(3, 2, scene.box.aspect), scene.mu)
+        assert res.dissipation == pytest.approx(s - 1.0, abs=1e-10)
+    rng = np.random.default_rng(5)
+    nlps = list(solver._nlps.values())
+    assert nlps and not any(n.cached for n in nlps)
+    for nlp in nlps:
+        given = nlp.solvers._derivatives["jac_g"]
+        own = ca.nlpsol("own", "ipopt", nlp.solvers.problem,
+                        {**IPOPT_OPTIONS, **LBFGS}).get_function("nlp_jac_g")
+        points = [res.x] if len(res.x) == nlp.n_vars else []
+        points += [rng.uniform(0.2, 0.8, nlp.n_vars) for _ in range(3)]
+        for x in points:
+            a, b = given(x, nlp.p_ref), own(x, nlp.p_ref)
+            for u, v in zip(a, b):
+                assert u.sparsity() == v.sparsity()
+                u, v = np.asarray(u.nonzeros()), np.asarray(v.nonzeros())
+                assert np.allclose(u, v, rtol=1e-13, atol=1e-13 * max(1.0, np.max(np.abs(v), initial=0.0)))

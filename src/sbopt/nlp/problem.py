@@ -58,7 +58,7 @@ class Mechanism:
     frictional: bool
 
 
-def independent_rows(G, x, p, lbg, ubg, x_ref, p_ref, tol: float = DEFAULT.rank) -> np.ndarray:
+def independent_rows(G, x, p, lbg, ubg, x_ref, p_ref, tol: float = DEFAULT.rank, jacobian=None) -> np.ndarray:
     """Indices of the constraints to keep: all inequalities and a maximal independent set of equalities.
 
     The kinematics and statics have more equations than unknowns, with dependencies (always:
@@ -67,6 +67,8 @@ def independent_rows(G, x, p, lbg, ubg, x_ref, p_ref, tol: float = DEFAULT.rank)
     so a maximal independent set at the reference is kept (QR with column pivoting of the
     equality Jacobian's transpose; a pivot below ``tol`` times ``max(1, largest)`` is dependent,
     :attr:`sbopt.tolerances.Tolerances.rank`); the dropped rows are checked at the solution.
+    ``jacobian``: the symbolic Jacobian of all of ``G`` when the caller has it (its equality rows are
+    then read: the same numbers as their own Jacobian).
     """
     import scipy.linalg
 
@@ -75,7 +77,8 @@ def independent_rows(G, x, p, lbg, ubg, x_ref, p_ref, tol: float = DEFAULT.rank)
     if len(eq):
         # the equality rows' Jacobian alone (the inequalities' rows are never read; a quarter of the time
         # of the whole Jacobian on a 11x12 lattice's 2224 rows, the same numbers)
-        J = _dense(ca.Function("J", [x, p], [ca.jacobian(G[eq.tolist()], x)])(x_ref, p_ref))
+        Jeq = ca.jacobian(G[eq.tolist()], x) if jacobian is None else jacobian[eq.tolist(), :]
+        J = _dense(ca.Function("J", [x, p], [Jeq])(x_ref, p_ref))
         if not np.all(np.isfinite(J)):
             raise RuntimeError("the constraints are not finite at the reference point (degenerate geometry)")
         _, R, piv = scipy.linalg.qr(J.T, pivoting=True, mode="economic")
@@ -323,9 +326,17 @@ class FamilyNLP:
         x = ca.vertcat(th, v, f)
         self._g_all = ca.Function("g_all", [x, p], [G])
         self._lbg_all, self._ubg_all = lbg, ubg
-        keep = independent_rows(G, x, p, lbg, ubg, x_ref, p_ref)
+        # the Jacobian of every row, made once: the rank test reads its equality rows and IPOPT's
+        # constraint Jacobian is its kept rows (CasADi would otherwise differentiate the kept rows again
+        # when the first solver is made: 90 % of making a quasi-Newton solver; the same numbers)
+        J = ca.jacobian(G, x)
+        keep = independent_rows(G, x, p, lbg, ubg, x_ref, p_ref, jacobian=J)
         self.dropped = int(len(lbg) - len(keep))
-        G = G[keep.tolist()] if len(keep) else ca.SX.zeros(0, 1)
+        if len(keep):
+            G, J = G[keep.tolist()], J[keep.tolist(), :]
+        else:
+            G, J = ca.SX.zeros(0, 1), ca.SX.zeros(0, x.shape[0])
+        jac_g = ca.Function("nlp_jac_g", [x, p], [G, J], ["x", "p"], ["g", "jac_g_x"])
         lbg, ubg = lbg[keep], ubg[keep]
         self.n_vars, self.n_cons = int(x.shape[0]), int(G.shape[0])
         K, Cc = layout.n_segments, len(layout.comp)
@@ -345,7 +356,7 @@ class FamilyNLP:
         lbx[n0 : n0 + K + Cc] = 0.0
         self.lbx, self.ubx = lbx, ubx
         self._fg = ca.Function("fg", [x, p], [obj, G])
-        self._solvers_from(self._fg, options)
+        self._solvers_from(self._fg, options, {"jac_g": jac_g})
         self._aux = ca.Function("aux", [x, p], [e, sigma_yy, dv, w, angles])
 
     _ARRAYS = ("lbg", "ubg", "lbx", "ubx", "_lbg_all", "_ubg_all")
@@ -380,13 +391,14 @@ class FamilyNLP:
         self._solvers_from(fg, options)
         return True
 
-    def _solvers_from(self, fg, options) -> None:
+    def _solvers_from(self, fg, options, derivatives: dict | None = None) -> None:
         """IPOPT's problem from the function ``fg(x, p) = (f, g)``, called on fresh symbols: a problem built
         here and one loaded from the cache are then the same expression graph (the same answers, to
-        the last bit)."""
+        the last bit). ``derivatives``: IPOPT's derivative functions made already (a built problem's
+        constraint Jacobian; for a loaded one CasADi makes it, with the same numbers)."""
         x, p = ca.SX.sym("x", self.n_vars), ca.SX.sym("p", 5)
         f, g = fg(x, p)
-        self.solvers = CompiledSolvers({"x": x, "p": p, "f": f, "g": g}, self.family.kind, options)
+        self.solvers = CompiledSolvers({"x": x, "p": p, "f": f, "g": g}, self.family.kind, options, derivatives)
 
     def built_at(self, x_ref, p_ref) -> bool:
         """Were the independent equalities chosen at this reference point?"""

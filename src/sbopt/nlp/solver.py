@@ -29,6 +29,11 @@ IPOPT_OPTIONS = {
     "ipopt.constr_viol_tol": 1e-12,
     "ipopt.max_iter": 1000,
     "show_eval_warnings": False,
+    # no parameter multipliers (lam_p) and so no Lagrangian-gradient function made for computing them after
+    # each solve: nothing reads lam_p, and making that function was most of a solver's creation (a mirror
+    # pair's 200-variable NLP: 13.2 -> 1.5 ms with the derivatives shared); lam_x stays IPOPT's own
+    "calc_lam_p": False,
+    "no_nlp_grad": True,
 }
 
 #: The NLP's first pass uses a quasi-Newton Hessian (robust on these degenerate problems: flat
@@ -48,15 +53,18 @@ _DERIVATIVES = {"grad_f": "nlp_grad_f", "jac_g": "nlp_jac_g", "hess_lag": "nlp_h
 class CompiledSolvers:
     """IPOPT solvers of one problem ``{"x", "p", "f", "g"}`` (CasADi SX), compiled on demand and kept.
 
-    ``name`` labels the CasADi functions; ``options`` are added to :data:`IPOPT_OPTIONS`.
+    ``name`` labels the CasADi functions; ``options`` are added to :data:`IPOPT_OPTIONS`. ``derivatives``:
+    IPOPT's derivative functions of the problem made already (``{"jac_g": f}`` with ``f(x, p) = (g, dg/dx)``),
+    handed to every solver; the others are made by the first solver that needs them.
     """
 
-    def __init__(self, problem: dict, name: str, options: dict | None = None):
+    def __init__(self, problem: dict, name: str, options: dict | None = None, derivatives: dict | None = None):
         self.problem = problem
         self.name = name
         self.options = {**IPOPT_OPTIONS, **(options or {})}
         self._solvers: dict = {}
-        self._derivatives: dict = {}  # IPOPT's derivative functions of this problem, made by the first solver
+        # IPOPT's derivative functions of this problem: given, or made by the first solver that needs them
+        self._derivatives: dict = {k: v for k, v in (derivatives or {}).items() if k in _DERIVATIVES}
 
     def get(self, exact: bool = False, warm: bool = False, max_iter: int | None = None,
             max_resto_iter: int | None = None):
