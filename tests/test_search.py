@@ -403,3 +403,37 @@ def test_no_base_start_where_the_base_optimum_is_its_own_mirror_image():
     assert run._base_optimum(pair, sc, 2, 0, True) is None
     oc = run._decide(pair, sc, 2, 0)
     assert "base pattern" not in oc.reason
+
+
+def test_random_starts_are_drawn_when_reached_and_are_the_documented_ones(monkeypatch):
+    """The search's starts (module docstring of sbopt.search.run): the default start, then ``retries``
+    random ones from ``default_rng([seed, crc32(name)])``, drawn in order. A family that fails at every
+    start is tried at exactly those (drawn here all first, the written-out rule); a family decided at its
+    first start draws none."""
+    import zlib
+
+    from sbopt.search import run as search_run
+
+    fam = path_family(("right", "top", "left"), "BL", "BR")
+    scene = Scene.from_aspect(0.6, mu=0.2176)
+    tried, draws = [], []
+    real_retry = type(fam).retry_theta
+
+    def counting_retry(self, rng):
+        draws.append(1)
+        return real_retry(self, rng)
+
+    monkeypatch.setattr(type(fam), "retry_theta", counting_retry)
+    monkeypatch.setattr(search_run, "_attempt", lambda f, s, th0: (tried.append(th0), (None, "failed", "x"))[1])
+    oc = search_run._decide_once(fam, scene, retries=3, seed=7, screen=False)
+    rng = np.random.default_rng([7, zlib.crc32(fam.name.encode())])
+    expected = [real_retry(fam, rng) for _ in range(3)]
+    assert oc.verdict == "solver_failed" and oc.attempts == 4 and tried[0] is None
+    assert all(np.array_equal(a, b) for a, b in zip(tried[1:], expected)) and len(tried) == 4
+    tried.clear()
+    draws.clear()
+    solved = type("Result", (), {"status": "Solve_Succeeded"})()
+    monkeypatch.setattr(search_run, "_attempt", lambda f, s, th0: (tried.append(th0), (solved, "", "ok"))[1])
+    monkeypatch.setattr(search_run, "result_keys", lambda res: None)
+    oc = search_run._decide_once(fam, scene, retries=3, seed=7, screen=False)
+    assert oc.verdict == "solved" and tried == [None] and draws == []

@@ -269,6 +269,10 @@ def _base_optimum(family: Family, scene: Scene, retries: int, seed: int, screen:
     return None if coincides_with_mirror(base, theta) else theta
 
 
+#: A random retry in a family's list of starts (drawn from the family's generator when it is reached).
+_RETRY = object()
+
+
 def _decide(family: Family, scene: Scene, retries: int, seed: int, screen: bool = True) -> Outcome:
     oc = _decide_once(family, scene, retries, seed, screen)
     _remember(family, scene, retries, seed, screen, oc)
@@ -295,13 +299,17 @@ def _decide_once(family: Family, scene: Scene, retries: int, seed: int, screen: 
             return Outcome(family.name, "solved", status=res.status, attempts=1,
                            time_s=time.perf_counter() - t0, result=res, keys=keys)
     rng = np.random.default_rng([seed, zlib.crc32(family.name.encode())])
-    retry = [family.retry_theta(rng) for _ in range(retries)] if family.n_params else []
+    n_retry = retries if family.n_params else 0
     based = _base_optimum(family, scene, retries, seed, screen) if retries and BASE_START else None
     # a mirror pair with a solved base: its base's optimum first, then its default start, then the retries
     # but the last (the same number of starts)
-    starts = [None] + retry if based is None else [based, None] + retry[:-1]
+    starts = [None] + [_RETRY] * n_retry if based is None else [based, None] + [_RETRY] * (n_retry - 1)
     best, reasons, statuses = None, [], []
+    # a random start is drawn when it is reached, in order: the same starts as drawing them all first, and
+    # a family decided at its first start draws none (a rejection sampler: up to 10 ms on a 12x11 lattice)
     for k, th0 in enumerate(starts):
+        if th0 is _RETRY:
+            th0 = family.retry_theta(rng)
         best, why, status = _attempt(family, scene, th0)
         statuses.append(status)
         if best is not None:
