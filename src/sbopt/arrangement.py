@@ -89,15 +89,18 @@ class _Clusters:
         self.xy.append((x, y))
         self.rank.append(pref)
         self.parent.append(i)
-        tol = self.tol
-        key = (math.floor(x / tol), math.floor(y / tol))
-        for dx in (-1, 0, 1):
-            for dy in (-1, 0, 1):
-                for j in self.grid.get((key[0] + dx, key[1] + dy), ()):
-                    qx, qy = self.xy[j]
+        tol, grid, xy = self.tol, self.grid, self.xy
+        kx, ky = math.floor(x / tol), math.floor(y / tol)
+        for cx in (kx - 1, kx, kx + 1):
+            for cy in (ky - 1, ky, ky + 1):
+                cell = grid.get((cx, cy))
+                if cell is None:
+                    continue
+                for j in cell:
+                    qx, qy = xy[j]
                     if abs(qx - x) <= tol and abs(qy - y) <= tol:  # max-norm distance within tol
                         self._union(i, j)
-        self.grid.setdefault(key, []).append(i)
+        grid.setdefault((kx, ky), []).append(i)
         return i
 
     def _union(self, i: int, j: int) -> None:
@@ -158,8 +161,17 @@ def _crossings(segs: np.ndarray, tol: float) -> list[tuple[int, int, np.ndarray]
     lr = np.hypot(r[:, 0], r[:, 1])
     ls = np.hypot(s[:, 0], s[:, 1])
     qp = q - p
-    for k in range(len(i)):
-        if abs(cross[k]) <= TOLERANCES.roundoff * lr[k] * ls[k]:
+    parallel = np.abs(cross) <= TOLERANCES.roundoff * lr * ls
+    # the crossing of every pair at once (elementwise: the same numbers as pair by pair); a parallel pair's
+    # entries are not read
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (qp[:, 0] * s[:, 1] - qp[:, 1] * s[:, 0]) / cross
+        u = (qp[:, 0] * r[:, 1] - qp[:, 1] * r[:, 0]) / cross
+        et, eu = tol / lr, tol / ls
+        hit = ~parallel & (-et <= t) & (t <= 1 + et) & (-eu <= u) & (u <= 1 + eu)
+    points = (p + np.clip(t, 0, 1)[:, None] * r) / unit
+    for k in np.flatnonzero(parallel | hit):
+        if parallel[k]:
             # parallel: collinear overlap is an error, touching end points are nodes anyway
             dist = abs(qp[k, 0] * r[k, 1] - qp[k, 1] * r[k, 0]) / lr[k]
             if dist <= tol:
@@ -172,11 +184,7 @@ def _crossings(segs: np.ndarray, tol: float) -> list[tuple[int, int, np.ndarray]
                         f"(repeated or collinear overlapping segments at {_point(p[k] + lo * r[k], 1 / unit)})"
                     )
             continue
-        t = (qp[k, 0] * s[k, 1] - qp[k, 1] * s[k, 0]) / cross[k]
-        u = (qp[k, 0] * r[k, 1] - qp[k, 1] * r[k, 0]) / cross[k]
-        et, eu = tol / lr[k], tol / ls[k]
-        if -et <= t <= 1 + et and -eu <= u <= 1 + eu:
-            out.append((int(i[k]), int(j[k]), (p[k] + np.clip(t, 0, 1) * r[k]) / unit))
+        out.append((int(i[k]), int(j[k]), points[k]))
     return out
 
 
