@@ -317,7 +317,7 @@ def test_the_nlp_segment_rows_are_the_written_out_ones_bit_for_bit(family):
 def test_the_constraint_jacobian_handed_to_ipopt_is_casadis_own(family, walls, monkeypatch):
     """A built NLP hands IPOPT the kept rows of the Jacobian it made for the rank test, instead of having
     CasADi differentiate the kept rows again. Second method: the constraint Jacobian CasADi's own
-    ``nlpsol`` makes for the same problem (same sparsity, the same numbers to round-off, at the
+    ``nlpsol`` makes for the same problem (same sparsity, the same numbers to 8 ulps of their scale, at the
     solution and at random points), for the reduced (symmetric) NLP, the symmetry-breaking check's full
     NLP, a path and frictional walls; and the lattice's solve reaches its closed-form e."""
     import casadi as ca
@@ -349,4 +349,8 @@ def test_the_constraint_jacobian_handed_to_ipopt_is_casadis_own(family, walls, m
             for u, v in zip(a, b):
                 assert u.sparsity() == v.sparsity()
                 u, v = np.asarray(u.nonzeros()), np.asarray(v.nonzeros())
-                assert np.allclose(u, v, rtol=1e-13, atol=1e-13 * max(1.0, np.max(np.abs(v), initial=0.0)))
+                # round-off of the same expressions' AD: a few units in the last place of the Jacobian's scale
+                # (bit-for-bit equal when measured, 51, 320 and 97 NLPs of three rankings; not demanded: the
+                # order CasADi differentiates in is its own)
+                scale = max(1.0, np.max(np.abs(v), initial=0.0))
+                assert np.all(np.abs(u - v) <= 8 * np.spacing(scale))

@@ -409,7 +409,7 @@ def test_random_starts_are_drawn_when_reached_and_are_the_documented_ones(monkey
     """The search's starts (module docstring of sbopt.search.run): the default start, then ``retries``
     random ones from ``default_rng([seed, crc32(name)])``, drawn in order. A family that fails at every
     start is tried at exactly those (drawn here all first, the written-out rule); a family decided at its
-    first start draws none."""
+    first start draws none; a mirror pair with a solved base starts at the base's optimum."""
     import zlib
 
     from sbopt.search import run as search_run
@@ -437,3 +437,19 @@ def test_random_starts_are_drawn_when_reached_and_are_the_documented_ones(monkey
     monkeypatch.setattr(search_run, "result_keys", lambda res: None)
     oc = search_run._decide_once(fam, scene, retries=3, seed=7, screen=False)
     assert oc.verdict == "solved" and tried == [None] and draws == []
+    # a mirror pair whose base pattern is solved (module docstring, BASE_START): the base's optimum first,
+    # then the default start, then the retries but the last (the same number of starts), drawn in order
+    from sbopt.families import mirrored
+
+    pair = mirrored(fam)
+    based = np.full(pair.n_params, 0.4)
+    tried.clear()
+    monkeypatch.setattr(search_run, "_base_optimum", lambda f, *a: based if f is pair else None)
+    monkeypatch.setattr(search_run, "_attempt", lambda f, s, th0: (tried.append(th0), (None, "failed", "x"))[1])
+    oc = search_run._decide_once(pair, scene, retries=3, seed=7, screen=False)
+    rng = np.random.default_rng([7, zlib.crc32(pair.name.encode())])
+    expected = [real_retry(pair, rng) for _ in range(2)]
+    assert oc.verdict == "solver_failed" and oc.attempts == 4 and len(tried) == 4
+    assert tried[0] is based and tried[1] is None
+    assert all(np.array_equal(a, b) for a, b in zip(tried[2:], expected))
+    assert "start 1 (the base pattern's optimum)" in oc.reason
