@@ -125,6 +125,28 @@ def test_optimum_classes_against_closed_forms_and_without_the_screens(aspect, mu
     assert full.classes[0].stress_ratio == pytest.approx(r.classes[0].stress_ratio, rel=1e-10)
 
 
+@pytest.mark.parametrize("k", [0, 1, -1])
+def test_a_mirror_pair_started_at_a_degenerate_base_optimum_reaches_it_at_and_beside_the_exact_ratio(k):
+    """tan(alpha_MC) / tan(beta) = 3/2: path BL-T-R-B-TL reaches e_MC, and its mirror pair starts at that
+    optimum, where the pair's bands meet (a degenerate point: rows dropped as dependent there are
+    independent elsewhere). CLOSED FORM: both reach e_d(alpha_MC) = s_min(mu) - 1 (the paper's lower bound
+    of every layout with frictionless walls, reached), at the exact ratio and 1e-12 beside it (an
+    invariance: the degenerate class does not depend on round-off; before REROW_AT_END the pair was
+    reported at another local optimum at the exact ratio only)."""
+    from sbopt.search.generate import generate_families
+    from sbopt.search.run import clear_solvers, decide
+
+    mu = 0.2176
+    sc = Scene.from_aspect(math.tan(theory.alpha_mc(mu)) / 1.5 * (1 + k * 1e-12), mu=mu)
+    fams = {f.name: f for f in generate_families(4, 3)}
+    clear_solvers()
+    e_mc = float(theory.stress_ratio_min(mu)) - 1.0
+    for name in ("path BL-T-R-B-TL", "path BL-T-R-B-TL + mirror"):
+        oc = decide(fams[name], sc)
+        assert oc.verdict == "solved" and oc.result.realized, (name, oc.reason)
+        assert oc.result.dissipation == pytest.approx(e_mc, abs=1e-9), name
+
+
 def test_irrational_ratio_best_is_the_closed_form_lattice_minimum_or_below():
     """tan(alpha_MC)/tan(beta) = sqrt(2): no lattice reaches alpha_MC. CLOSED FORM: the best lattice
     with q, r <= 4 is min over q/r of e_d(atan(q/r tan(beta))); the optimum is that or below it, and

@@ -46,7 +46,7 @@ from sbopt.scene import Scene
 from sbopt.tolerances import DEFAULT, TINY, Tolerances
 
 __all__ = ["FamilySolver", "optimize", "SYMMETRY_MODES", "START_FACES", "UNREALIZABLE_START_ITER", "EXACT_CHECK_VARS",
-           "UNREALIZABLE_START_RESTO"]
+           "UNREALIZABLE_START_RESTO", "REROW_AT_END"]
 
 SYMMETRY_MODES = ("auto", "require", "off")
 
@@ -65,6 +65,17 @@ UNREALIZABLE_START_ITER = 200
 #: start that is not realizable is where IPOPT restores feasibility for long stretches, at several times
 #: the cost of an ordinary iteration (``docs/nlp.md``, "Effort caps").
 UNREALIZABLE_START_RESTO = 60
+
+#: An NLP made at its start whose solution violates a row dropped there as dependent is solved again from
+#: the start with the rows chosen at the point it reached. Without it, a start that is a degenerate point
+#: counts as failed: at tan(alpha_MC) / tan(beta) = 3/2 exactly, `path BL-T-R-B-TL + mirror` starts at its
+#: base's optimum, realizable at e_MC, and was then reported at another local optimum (e = 0.55973) instead
+#: of joining the optimum class, as it does 1e-12 away. Measured against it (session 18, 4x4 / 3 at seven
+#: frictionless and three frictional scenes, 8x8 / 6 at 0.6, frictional 6x6 / 4 at 0.7): every optimum the
+#: same; 19 families decided that failed (18 of them with frictional walls), none lost; three families at
+#: a lower local optimum, one at a higher one (`path BL-R-T-B-T-BL + mirror` at 6x6 / 4: 1.0207 -> 1.0651);
+#: docs/ranking.md, "How stable a ranking is under round-off".
+REROW_AT_END = True
 
 #: The symmetry-breaking check's first pass takes the exact Hessian on NLPs of at least this many
 #: variables (velocities and forces included), quasi-Newton below. Its start is a push of 0.02 off a
@@ -354,6 +365,19 @@ class FamilySolver:
         if raw["success"] and raw["violation"] > self.tol.nlp_violation and not nlp.built_at(x_start, p_ref):
             # a row dropped as dependent where the problem was made is violated here
             raw = again(raw, "the reused NLP violated a dropped dependent row")
+        elif REROW_AT_END and raw["success"] and raw["violation"] > self.tol.nlp_violation:
+            # made at this start, a degenerate point (bands meeting: a mirror pair at its base's optimum),
+            # where rows that are independent elsewhere are dependent and were dropped; the point IPOPT
+            # reached violates them. Solved again from the start with the rows chosen at that point
+            # (REROW_AT_END)
+            first = raw
+            nlp = self._nlp(reference, mech, raw["x"], p_ref, red, fresh=True)
+            notes.append(f"the NLP violated a row dropped as dependent at its start (by {first['violation']:.3g}); "
+                         "solved again with the rows chosen at the point it reached (the work of both solves is "
+                         "reported)")
+            second = run(nlp)
+            raw = dict(second, iterations=first["iterations"] + second["iterations"],
+                       time=first["time"] + second["time"])
         if not ev.realizable and raw["status"] == "Maximum_Iterations_Exceeded":
             if raw["iterations"] >= UNREALIZABLE_START_ITER:
                 notes.append(f"the start is not realizable and the NLP did not converge in "
