@@ -147,6 +147,45 @@ def test_a_mirror_pair_started_at_a_degenerate_base_optimum_reaches_it_at_and_be
         assert oc.result.dissipation == pytest.approx(e_mc, abs=1e-9), name
 
 
+def test_a_family_lost_to_the_solver_from_a_realizable_start_is_reported_realizable_and_below_the_optimum(
+        monkeypatch):
+    """A failed family whose start the evaluator finds realizable is realizable at that e: lost to the
+    solver, not unrealizable. Lattice 2x1 at tan(beta) = 0.6 is made to fail (IPOPT capped at 0 iterations)
+    from its default start, the uniform cells. CLOSED FORM: there e = e_d(atan(2 tan(beta))) (the paper's
+    lattice), below the diagonal's e_d(beta), the one decided family; so the ranking reports the lattice
+    as undecided, realizable at that e, and below its optimum."""
+    from sbopt.families import diagonal, lattice
+    from sbopt.nlp import FamilySolver
+    from sbopt.search import run as search_run
+
+    mu, t = 0.2176, 0.6
+    sc = Scene.from_aspect(t, mu=mu)
+    lat = lattice(2, 1)
+    forced = FamilySolver(lat, options={"ipopt.max_iter": 0}, check_failed=False, rounds=2)
+    real = search_run._solver
+    monkeypatch.setattr(search_run, "_solver", lambda fam: forced if fam.name == lat.name else real(fam))
+    search_run.clear_solvers()
+    try:
+        r = rank(sc, families=[lat, diagonal()], workers=1, progress=False, retries=0)
+    finally:
+        search_run.clear_solvers()
+    d = r.to_dict()
+    e_lat = float(theory.diagonal_dissipation(theory.lattice_angle(2, 1, t), mu))
+    e_diag = float(theory.diagonal_dissipation(math.atan(t), mu))
+    assert e_lat < e_diag
+    (fail,) = d["failures"]
+    assert fail["family"] == lat.name and fail["realizable_e"] == pytest.approx(e_lat, rel=1e-12)
+    assert "its start was realizable" in fail["reason"]
+    assert fail["realizable_params"] == pytest.approx(list(lat.theta0))  # the uniform cells, its start
+    ev = evaluate(sc, lat.configuration(np.asarray(fail["realizable_params"]), sc.box))
+    assert ev.realizable and ev.dissipation == pytest.approx(e_lat, rel=1e-12)
+    assert r.classes[0].dissipation == pytest.approx(e_diag, rel=1e-9)
+    assert d["optimum"]["undecided_realizable"] == 1 and d["optimum"]["undecided_below"] == [lat.name]
+    assert "the optimum is not the least e" in d["optimum"]["note"]
+    back = Ranking.from_dict(d).to_dict()
+    assert back["failures"] == d["failures"]
+
+
 def test_irrational_ratio_best_is_the_closed_form_lattice_minimum_or_below():
     """tan(alpha_MC)/tan(beta) = sqrt(2): no lattice reaches alpha_MC. CLOSED FORM: the best lattice
     with q, r <= 4 is min over q/r of e_d(atan(q/r tan(beta))); the optimum is that or below it, and
@@ -446,7 +485,7 @@ def test_random_starts_are_drawn_when_reached_and_are_the_documented_ones(monkey
         return real_retry(self, rng)
 
     monkeypatch.setattr(type(fam), "retry_theta", counting_retry)
-    monkeypatch.setattr(search_run, "_attempt", lambda f, s, th0: (tried.append(th0), (None, "failed", "x"))[1])
+    monkeypatch.setattr(search_run, "_attempt", lambda f, s, th0: (tried.append(th0), (None, "failed", "x", None))[1])
     oc = search_run._decide_once(fam, scene, retries=3, seed=7, screen=False)
     rng = np.random.default_rng([7, zlib.crc32(fam.name.encode())])
     expected = [real_retry(fam, rng) for _ in range(3)]
@@ -455,7 +494,7 @@ def test_random_starts_are_drawn_when_reached_and_are_the_documented_ones(monkey
     tried.clear()
     draws.clear()
     solved = type("Result", (), {"status": "Solve_Succeeded"})()
-    monkeypatch.setattr(search_run, "_attempt", lambda f, s, th0: (tried.append(th0), (solved, "", "ok"))[1])
+    monkeypatch.setattr(search_run, "_attempt", lambda f, s, th0: (tried.append(th0), (solved, "", "ok", None))[1])
     monkeypatch.setattr(search_run, "result_keys", lambda res: None)
     oc = search_run._decide_once(fam, scene, retries=3, seed=7, screen=False)
     assert oc.verdict == "solved" and tried == [None] and draws == []
@@ -467,7 +506,7 @@ def test_random_starts_are_drawn_when_reached_and_are_the_documented_ones(monkey
     based = np.full(pair.n_params, 0.4)
     tried.clear()
     monkeypatch.setattr(search_run, "_base_optimum", lambda f, *a: based if f is pair else None)
-    monkeypatch.setattr(search_run, "_attempt", lambda f, s, th0: (tried.append(th0), (None, "failed", "x"))[1])
+    monkeypatch.setattr(search_run, "_attempt", lambda f, s, th0: (tried.append(th0), (None, "failed", "x", None))[1])
     oc = search_run._decide_once(pair, scene, retries=3, seed=7, screen=False)
     rng = np.random.default_rng([7, zlib.crc32(pair.name.encode())])
     expected = [real_retry(pair, rng) for _ in range(2)]

@@ -128,7 +128,8 @@ class Ranking:
                 "configurations": [c.to_dict() for c in confs],
                 "classes": [c.to_dict() for c in self.classes if top is None or min(c.members) < top],
                 "optimum": self.optimum, "outcomes": self.outcome_counts(),
-                "failures": [{"family": o["family"], "reason": o["reason"], "status": o["status"]}
+                "failures": [{"family": o["family"], "reason": o["reason"], "status": o["status"],
+                              **{k: o[k] for k in ("realizable_e", "realizable_params") if k in o}}
                              for o in self.outcomes if o["verdict"] == "solver_failed"],
                 "screened": [{"family": o["family"], "verdict": o["verdict"], "reason": o["reason"]}
                              for o in self.outcomes if o["verdict"] in ("not_admissible", "not_realizable")]}
@@ -483,6 +484,20 @@ def _optimum(confs, classes, outcomes, fams, space: str, text: str) -> dict:
             out["note"] = (f"unique and margin compare the decided families only: {undecided} of the "
                            f"{len(fams)} failed in the solver from every start (undecided, listed in failures), "
                            "and one of them may reach this e or a lower one")
+            # an undecided family with a realizable start is realizable at that e: lost to the solver; one
+            # below the optimum (beyond the class tolerance) proves the optimum is not the searched space's least
+            e0 = classes[0].dissipation
+            lost = [o for o in outcomes if o["verdict"] == "solver_failed" and o["family"] in names
+                    and o.get("realizable_e") is not None]
+            below = sorted(o["family"] for o in lost if o["realizable_e"] < e0 - (ATOL + RTOL * abs(e0)))
+            out["undecided_realizable"] = len(lost)
+            if lost:
+                _append_note(out, f"{len(lost)} of the undecided are realizable (a start was: realizable_e in "
+                                  "failures), so lost to the solver, not unrealizable")
+            if below:
+                out["undecided_below"] = below
+                _append_note(out, f"{', '.join(below)} realizable below this e: the optimum is not the least e "
+                                  "of the searched families")
         return out
     counts = {v: sum(1 for o in outcomes if o["verdict"] == v) for v in VERDICTS}
     # a result, not an error: say so instead of returning an empty list silently

@@ -542,6 +542,8 @@ class FamilySolver:
             notes=tuple(notes), x=x,
             boundary=boundary, symmetry=red.transforms if red is not None else (), reduction=red,
             reference=reference, mechanism=mech,
+            start=None if start is None else (np.asarray(start[0], float).copy(),
+                                              float(start[1].dissipation) if start[1].realizable else None),
         )
 
 

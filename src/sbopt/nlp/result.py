@@ -45,6 +45,10 @@ class OptimizationResult:
     reduction: Reduction | None = field(repr=False, default=None)
     reference: Configuration | None = field(repr=False, default=None)
     mechanism: Mechanism | None = field(repr=False, default=None)
+    #: ``(theta, e)`` of the start the NLP was made at (after the projection, when there was one); ``e`` is
+    #: the evaluator's where the start is realizable, else None (a realizable start proves the family
+    #: realizable at that e, whatever the NLP does from it)
+    start: tuple | None = field(repr=False, default=None)
 
     @property
     def realized(self) -> bool:

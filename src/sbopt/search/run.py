@@ -108,10 +108,16 @@ class Outcome:
     result: OptimizationResult | None = field(default=None, repr=False)
     keys: tuple | None = None  # a solved family's (layout key, skeleton key), sbopt.search.identity
     cached: bool = False  # read from the on-disk cache (``time_s`` is then that of the run that stored it)
+    # a failed family with a realizable start: ``(theta, e)`` of the best one (the family is realizable, its
+    # least e at most this; lost to the solver, not unrealizable)
+    realizable: tuple | None = None
 
     def to_dict(self) -> dict:
-        return {"family": self.family, "verdict": self.verdict, "reason": self.reason, "status": self.status,
-                "attempts": self.attempts}
+        out = {"family": self.family, "verdict": self.verdict, "reason": self.reason, "status": self.status,
+               "attempts": self.attempts}
+        if self.realizable is not None:
+            out["realizable_params"], out["realizable_e"] = list(self.realizable[0]), self.realizable[1]
+        return out
 
 
 def default_workers() -> int:
@@ -169,15 +175,29 @@ def _usable(res: OptimizationResult) -> bool:
     return bool(res.success and res.realized)
 
 
-def _attempt(family: Family, scene: Scene, theta0) -> tuple[OptimizationResult | None, str, str]:
+#: A failed NLP's notes that say nothing about this start (left out of the reason).
+_UNINFORMATIVE = ("the NLP failed: the evaluator was not run at theta*",)
+
+
+def _attempt(family: Family, scene: Scene, theta0) -> tuple[OptimizationResult | None, str, str, tuple | None]:
+    """One start: ``(result or None, why it failed, IPOPT's status, (theta, e) of a realizable start or None)``.
+    A realizable start of a failed NLP proves the family realizable at that ``e`` (an upper bound of its
+    least e); the reason says so, with the notes of the NLP's pass."""
     try:
         res = _solver(family).solve(scene, theta0=theta0)
     except (RuntimeError, ConfigurationError) as exc:
-        return None, str(exc), "no admissible start"
+        return None, str(exc), "no admissible start", None
     if _usable(res):
-        return res, "", res.status
-    why = "the NLP failed" if not res.success else "the optimum is not realizable (evaluator)"
-    return None, why, res.status
+        return res, "", res.status, None
+    why = f"the NLP failed ({res.status})" if not res.success else "the optimum is not realizable (evaluator)"
+    bound = None
+    if res.start is not None and res.start[1] is not None:
+        bound = (tuple(float(t) for t in res.start[0]), float(res.start[1]))
+    # "; " separates the starts in a failure's reason: a note's own clauses are joined by commas here
+    details = [n.replace("; ", ", ") for n in res.notes if n not in _UNINFORMATIVE]
+    if bound is not None:
+        details.insert(0, f"its start was realizable (e = {bound[1]:.12g})")
+    return None, why + (": " + ", ".join(details) if details else ""), res.status, bound
 
 
 def _multiple_of(family: Family) -> tuple[int, int, int] | None:
@@ -304,14 +324,16 @@ def _decide_once(family: Family, scene: Scene, retries: int, seed: int, screen: 
     # a mirror pair with a solved base: its base's optimum first, then its default start, then the retries
     # but the last (the same number of starts)
     starts = [None] + [_RETRY] * n_retry if based is None else [based, None] + [_RETRY] * (n_retry - 1)
-    best, reasons, statuses = None, [], []
+    best, reasons, statuses, realizable = None, [], [], None
     # a random start is drawn when it is reached, in order: the same starts as drawing them all first, and
     # a family decided at its first start draws none (a rejection sampler: up to 10 ms on a 12x11 lattice)
     for k, th0 in enumerate(starts):
         if th0 is _RETRY:
             th0 = family.retry_theta(rng)
-        best, why, status = _attempt(family, scene, th0)
+        best, why, status, bound = _attempt(family, scene, th0)
         statuses.append(status)
+        if bound is not None and (realizable is None or bound[1] < realizable[1]):
+            realizable = bound
         if best is not None:
             break  # the first usable start decides; the retries exist for failures
         where = " (the base pattern's optimum)" if k == 0 and based is not None else ""
@@ -319,14 +341,15 @@ def _decide_once(family: Family, scene: Scene, retries: int, seed: int, screen: 
         log.info("%s: %s (%s)", family.name, why, status)
     if best is None:
         dt = time.perf_counter() - t0
-        return Outcome(family.name, "solver_failed", "; ".join(reasons), "; ".join(statuses), len(starts), dt)
+        return Outcome(family.name, "solver_failed", "; ".join(reasons), "; ".join(statuses), len(starts), dt,
+                       realizable=realizable)
     keys = result_keys(best)
     return Outcome(family.name, "solved", status=best.status, attempts=len(statuses),
                    time_s=time.perf_counter() - t0, result=best, keys=keys)
 
 
 #: The version of the stored outcomes' form (part of their cache key).
-OUTCOME_FORM = "Outcome/2"
+OUTCOME_FORM = "Outcome/3"
 
 
 def _outcome_key(family: Family, scene: Scene, retries: int, seed: int, screen: bool) -> str | None:
