@@ -67,14 +67,17 @@ UNREALIZABLE_START_ITER = 200
 UNREALIZABLE_START_RESTO = 60
 
 #: An NLP made at its start whose solution violates a row dropped there as dependent is solved again from
-#: the start with the rows chosen at the point it reached. Without it, a start that is a degenerate point
-#: counts as failed: at tan(alpha_MC) / tan(beta) = 3/2 exactly, `path BL-T-R-B-TL + mirror` starts at its
-#: base's optimum, realizable at e_MC, and was then reported at another local optimum (e = 0.55973) instead
-#: of joining the optimum class, as it does 1e-12 away. Measured against it (session 18, 4x4 / 3 at seven
-#: frictionless and three frictional scenes, 8x8 / 6 at 0.6, frictional 6x6 / 4 at 0.7): every optimum the
-#: same; 19 families decided that failed (18 of them with frictional walls), none lost; three families at
-#: a lower local optimum, one at a higher one (`path BL-R-T-B-T-BL + mirror` at 6x6 / 4: 1.0207 -> 1.0651);
-#: docs/ranking.md, "How stable a ranking is under round-off".
+#: the start with the rows chosen at the point it reached (also after ``again`` made it anew at the start).
+#: Most such starts are not realizable (zero forces, frictional walls: 44 of 45 firings in a review's seven
+#: rankings and a frictional catalogue); the one that motivated it is a degenerate start: at
+#: tan(alpha_MC) / tan(beta) = 3/2 exactly, `path BL-T-R-B-TL + mirror` starts at its base's optimum,
+#: realizable at e_MC, and was reported at another local optimum (e = 0.55973) instead of joining the
+#: optimum class, as it does 1e-12 away. Measured against the code before (session 18, 4x4 / 3 at seven
+#: frictionless and five frictional scenes, 8x8 / 6 at 0.6, frictional 6x6 / 4 at 0.7): every optimum the
+#: same; 24 families decided that failed (23 with frictional walls), none lost; three at a lower local
+#: optimum, one at a higher one (`path BL-R-T-B-T-BL + mirror` at 6x6 / 4: 1.0207 -> 1.0651); the
+#: serial catalogues: frictionless (20 points) the same, frictional (8 points) every optimum the same, 26
+#: gained, none lost; docs/ranking.md, "How stable a ranking is under round-off".
 REROW_AT_END = True
 
 #: The symmetry-breaking check's first pass takes the exact Hessian on NLPs of at least this many
@@ -358,36 +361,39 @@ class FamilySolver:
             notes.append(f"{why}; solved again with the rows chosen at this start (the work of both solves is "
                          "reported)")
             second = run(nlp)
+            # the pass's own iterations are what its caps count (the note below)
             return dict(second, iterations=first["iterations"] + second["iterations"],
-                        time=first["time"] + second["time"])
+                        time=first["time"] + second["time"], pass_iterations=second["iterations"])
 
         raw = run(nlp)
         if raw["success"] and raw["violation"] > self.tol.nlp_violation and not nlp.built_at(x_start, p_ref):
             # a row dropped as dependent where the problem was made is violated here
             raw = again(raw, "the reused NLP violated a dropped dependent row")
-        elif REROW_AT_END and raw["success"] and raw["violation"] > self.tol.nlp_violation:
-            # made at this start, a degenerate point (bands meeting: a mirror pair at its base's optimum),
-            # where rows that are independent elsewhere are dependent and were dropped; the point IPOPT
-            # reached violates them. Solved again from the start with the rows chosen at that point
-            # (REROW_AT_END)
-            first = raw
+        rerowed = False
+        if REROW_AT_END and raw["success"] and raw["violation"] > self.tol.nlp_violation:
+            # made at this start (or made again here by ``again``), and the point IPOPT reached violates a row
+            # dropped there as dependent: a degenerate start (bands meeting: a mirror pair at its base's
+            # optimum), or, most often, a start that is not realizable, whose zero forces make rows
+            # dependent that are not elsewhere. Solved again from the start with the rows chosen at that
+            # point (REROW_AT_END)
+            first, rerowed = raw, True
             nlp = self._nlp(reference, mech, raw["x"], p_ref, red, fresh=True)
             notes.append(f"the NLP violated a row dropped as dependent at its start (by {first['violation']:.3g}); "
                          "solved again with the rows chosen at the point it reached (the work of both solves is "
                          "reported)")
             second = run(nlp)
             raw = dict(second, iterations=first["iterations"] + second["iterations"],
-                       time=first["time"] + second["time"])
+                       time=first["time"] + second["time"], pass_iterations=second["iterations"])
         if not ev.realizable and raw["status"] == "Maximum_Iterations_Exceeded":
-            if raw["iterations"] >= UNREALIZABLE_START_ITER:
+            if raw.get("pass_iterations", raw["iterations"]) >= UNREALIZABLE_START_ITER:
                 notes.append(f"the start is not realizable and the NLP did not converge in "
                              f"{UNREALIZABLE_START_ITER} iterations (the cap for such starts)")
             else:  # fewer iterations than the cap: the restoration phase's cap ended the pass
                 notes.append(f"the start is not realizable and the NLP stopped after {UNREALIZABLE_START_RESTO} "
-                             f"successive restoration iterations, at iteration {raw['iterations']} (the cap "
-                             "for such starts)")
+                             f"successive restoration iterations, at iteration "
+                             f"{raw.get('pass_iterations', raw['iterations'])} (the cap for such starts)")
         res = self._finish(scene, nlp, raw, reference, mech, notes, red, start=(th1, ev))
-        if res.success and not res.realized and not nlp.built_at(x_start, p_ref):
+        if res.success and not res.realized and not rerowed and not nlp.built_at(x_start, p_ref):
             # an optimum the evaluator does not confirm (measured: double-half-x at tan(beta) = 1 after 0.5
             # and 0.7 in a sweep; a fresh solver reaches the X)
             raw = again(raw, f"the reused NLP's optimum (e = {res.dissipation:.12g}) was not confirmed by the "
