@@ -186,6 +186,23 @@ def test_a_family_lost_to_the_solver_from_a_realizable_start_is_reported_realiza
     assert back["failures"] == d["failures"]
 
 
+def test_a_ranking_does_not_depend_on_what_the_process_ranked_before():
+    """Invariance: a frictional 3x3 / 2 ranking at tan(beta) = 1.0 is the same after a ranking at 0.8 in the
+    same process as in a fresh one (SECOND METHOD: the same ranking after clear_solvers, as a new process).
+    Before solve_families started fresh, the reused NLPs kept rows chosen at 0.8's starts and one family
+    fewer was decided; a catalogue on a process pool changed with the order its workers took the scenes."""
+    from sbopt.search.run import clear_solvers
+
+    def ranked(aspect):
+        sc = Scene.from_aspect(aspect, mu=0.226, wall_friction=0.12)
+        return strip_times(rank(sc, max_cells=3, max_reflections=2, progress=False, workers=1).to_dict())
+
+    clear_solvers()
+    fresh = ranked(1.0)
+    ranked(0.8)
+    assert ranked(1.0) == fresh
+
+
 def test_irrational_ratio_best_is_the_closed_form_lattice_minimum_or_below():
     """tan(alpha_MC)/tan(beta) = sqrt(2): no lattice reaches alpha_MC. CLOSED FORM: the best lattice
     with q, r <= 4 is min over q/r of e_d(atan(q/r tan(beta))); the optimum is that or below it, and

@@ -81,8 +81,9 @@ DEFAULT_RETRIES = 2
 SEARCH_OPTIONS = {"ipopt.max_iter": 400}
 SEARCH_ROUNDS = 2
 
-#: Compiled solvers kept per process (the most recently used families): a sweep reuses them from
-#: scene to scene, and memory stays bounded however many families a ranking has.
+#: Compiled solvers kept per process (the most recently used families) within one :func:`solve_families`
+#: call (each starts fresh): a family's further starts reuse its NLPs, and memory stays bounded however
+#: many families a ranking has.
 MAX_SOLVERS = 128
 #: ... and fewer when the process's resident memory has grown by more than this many bytes since its
 #: first kept solver (a notebook or a test session that holds much else keeps its own share): then the
@@ -404,10 +405,18 @@ def solve_families(scene: Scene, families: Sequence[Family], workers: int | None
 
     ``workers``: processes (default: all cores; 1: this process). Families without a plain-data
     form (user layouts) are solved in this process. ``screen=False`` sends every family to the NLP
-    (a second method for the tests: the screens must not change what is found).
+    (a second method for the tests: the screens must not change what is found). Each call starts from a
+    fresh solver state (:func:`clear_solvers`): the outcomes do not depend on what the process solved
+    before, so a catalogue's scene is what ``sbopt rank`` gives for it alone.
     """
     fams = list(families)
     workers = default_workers() if workers is None else int(workers)
+    # every call starts from a fresh solver state, as a new process would: a family's outcome then depends on
+    # the family, the scene and the settings only, never on what this process solved before (a reused NLP
+    # keeps the independent rows chosen at another scene's start, and IPOPT's path depends on them: a
+    # frictional 4x4 / 3 ranking at tan(beta) = 1.0 decided one family fewer after one at 0.8, and a
+    # catalogue on a process pool changed from run to run with the order its workers took the scenes in)
+    clear_solvers()
     bar = None
     if progress:
         from tqdm.auto import tqdm
