@@ -443,7 +443,7 @@ def rank(scene: Scene, max_cells: int = 4, max_reflections: int = 3, families: I
         for c, g in enumerate(groups)
     )
     optimum = _optimum(confs, classes, outcomes, fams, space,
-                       _space_text(space, fams, families, max_cells, max_reflections, grid))
+                       _space_text(space, fams, families, max_cells, max_reflections, grid), rtol, atol)
     if grid_oc is not None:
         check = global_check(grid_oc, best_family, rtol, atol)
         optimum["global_check"] = check
@@ -465,7 +465,8 @@ def _append_note(optimum: dict, text: str) -> None:
     optimum["note"] = f"{optimum['note']}; {text}" if optimum.get("note") else text
 
 
-def _optimum(confs, classes, outcomes, fams, space: str, text: str) -> dict:
+def _optimum(confs, classes, outcomes, fams, space: str, text: str, rtol: float = RTOL,
+             atol: float = ATOL) -> dict:
     """The optimum: its class, whether it is unique in the searched space, the margin to the runner-up,
     and how many families are undecided (``undecided``: solver_failed; "unique" and the margin compare
     the others)."""
@@ -485,11 +486,12 @@ def _optimum(confs, classes, outcomes, fams, space: str, text: str) -> dict:
                            f"{len(fams)} failed in the solver from every start (undecided, listed in failures), "
                            "and one of them may reach this e or a lower one")
             # an undecided family with a realizable start is realizable at that e: lost to the solver; one
-            # below the optimum (beyond the class tolerance) proves the optimum is not the searched space's least
+            # below the optimum (beyond the ranking's class tolerance) proves the optimum is not the searched
+            # space's least
             e0 = classes[0].dissipation
             lost = [o for o in outcomes if o["verdict"] == "solver_failed" and o["family"] in names
                     and o.get("realizable_e") is not None]
-            below = sorted(o["family"] for o in lost if o["realizable_e"] < e0 - (ATOL + RTOL * abs(e0)))
+            below = sorted(o["family"] for o in lost if o["realizable_e"] < e0 - (atol + rtol * abs(e0)))
             out["undecided_realizable"] = len(lost)
             if lost:
                 _append_note(out, f"{len(lost)} of the undecided are realizable (a start was: realizable_e in "

@@ -353,12 +353,14 @@ class FamilySolver:
             return nlp.solve(scene, x0, rounds=1, max_iter=UNREALIZABLE_START_ITER,
                              max_resto_iter=UNREALIZABLE_START_RESTO)
 
-        def again(first: dict, why: str) -> dict:
+        def again(first: dict, why: str, at=None) -> dict:
             # a problem reused from another start or scene keeps the independent equalities chosen there:
-            # solved again with them chosen at this start (what a fresh solver does), both solves' work reported
+            # solved again from this start with them chosen at this start (what a fresh solver does), or
+            # ``at`` another point, both solves' work reported
             nonlocal nlp
-            nlp = self._nlp(reference, mech, x_start, p_ref, red, fresh=True)
-            notes.append(f"{why}; solved again with the rows chosen at this start (the work of both solves is "
+            nlp = self._nlp(reference, mech, x_start if at is None else at, p_ref, red, fresh=True)
+            where = "this start" if at is None else "the point it reached"
+            notes.append(f"{why}; solved again with the rows chosen at {where} (the work of both solves is "
                          "reported)")
             second = run(nlp)
             # the pass's own iterations are what its caps count (the note below)
@@ -376,14 +378,9 @@ class FamilySolver:
             # optimum), or, most often, a start that is not realizable, whose zero forces make rows
             # dependent that are not elsewhere. Solved again from the start with the rows chosen at that
             # point (REROW_AT_END)
-            first, rerowed = raw, True
-            nlp = self._nlp(reference, mech, raw["x"], p_ref, red, fresh=True)
-            notes.append(f"the NLP violated a row dropped as dependent at its start (by {first['violation']:.3g}); "
-                         "solved again with the rows chosen at the point it reached (the work of both solves is "
-                         "reported)")
-            second = run(nlp)
-            raw = dict(second, iterations=first["iterations"] + second["iterations"],
-                       time=first["time"] + second["time"], pass_iterations=second["iterations"])
+            rerowed = True
+            raw = again(raw, f"the NLP violated a row dropped as dependent at its start (by {raw['violation']:.3g})",
+                        at=raw["x"])
         if not ev.realizable and raw["status"] == "Maximum_Iterations_Exceeded":
             if raw.get("pass_iterations", raw["iterations"]) >= UNREALIZABLE_START_ITER:
                 notes.append(f"the start is not realizable and the NLP did not converge in "
