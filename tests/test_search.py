@@ -161,7 +161,8 @@ def test_a_family_lost_to_the_solver_from_a_realizable_start_is_reported_realiza
     mu, t = 0.2176, 0.6
     sc = Scene.from_aspect(t, mu=mu)
     lat = lattice(2, 1)
-    forced = FamilySolver(lat, options={"ipopt.max_iter": 0}, check_failed=False, rounds=2)
+    # the search's own solver settings (search.run._solver), IPOPT capped at 0 iterations
+    forced = FamilySolver(lat, options={"ipopt.max_iter": 0}, check_failed=False, rounds=search_run.SEARCH_ROUNDS)
     real = search_run._solver
     monkeypatch.setattr(search_run, "_solver", lambda fam: forced if fam.name == lat.name else real(fam))
     search_run.clear_solvers()
@@ -501,8 +502,12 @@ def test_random_starts_are_drawn_when_reached_and_are_the_documented_ones(monkey
         draws.append(1)
         return real_retry(self, rng)
 
+    def attempts_giving(outcome):  # _attempt's 4-tuple for every start, each start recorded
+        return lambda f, s, th0: (tried.append(th0), outcome)[1]
+
+    failing = (None, "failed", "x", None)
     monkeypatch.setattr(type(fam), "retry_theta", counting_retry)
-    monkeypatch.setattr(search_run, "_attempt", lambda f, s, th0: (tried.append(th0), (None, "failed", "x", None))[1])
+    monkeypatch.setattr(search_run, "_attempt", attempts_giving(failing))
     oc = search_run._decide_once(fam, scene, retries=3, seed=7, screen=False)
     rng = np.random.default_rng([7, zlib.crc32(fam.name.encode())])
     expected = [real_retry(fam, rng) for _ in range(3)]
@@ -511,7 +516,7 @@ def test_random_starts_are_drawn_when_reached_and_are_the_documented_ones(monkey
     tried.clear()
     draws.clear()
     solved = type("Result", (), {"status": "Solve_Succeeded"})()
-    monkeypatch.setattr(search_run, "_attempt", lambda f, s, th0: (tried.append(th0), (solved, "", "ok", None))[1])
+    monkeypatch.setattr(search_run, "_attempt", attempts_giving((solved, "", "ok", None)))
     monkeypatch.setattr(search_run, "result_keys", lambda res: None)
     oc = search_run._decide_once(fam, scene, retries=3, seed=7, screen=False)
     assert oc.verdict == "solved" and tried == [None] and draws == []
@@ -523,7 +528,7 @@ def test_random_starts_are_drawn_when_reached_and_are_the_documented_ones(monkey
     based = np.full(pair.n_params, 0.4)
     tried.clear()
     monkeypatch.setattr(search_run, "_base_optimum", lambda f, *a: based if f is pair else None)
-    monkeypatch.setattr(search_run, "_attempt", lambda f, s, th0: (tried.append(th0), (None, "failed", "x", None))[1])
+    monkeypatch.setattr(search_run, "_attempt", attempts_giving(failing))
     oc = search_run._decide_once(pair, scene, retries=3, seed=7, screen=False)
     rng = np.random.default_rng([7, zlib.crc32(pair.name.encode())])
     expected = [real_retry(pair, rng) for _ in range(2)]
