@@ -319,6 +319,7 @@ def test_the_reduced_nlp_is_the_full_one_on_the_fixed_points(monkeypatch):
     builds = []
     monkeypatch.setattr(method, "full_problem", lambda *a, **k: builds.append(a[0].name) or full_problem(*a, **k))
     monkeypatch.setenv("SBOPT_NO_CACHE", "1")
+    method.pool.clear()  # nothing kept from another test's solve
     fam = lattice(3, 2)
     sc = Scene.from_aspect(0.6, mu=0.2176)
     solver = FamilySolver(fam)

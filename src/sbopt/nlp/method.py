@@ -39,6 +39,7 @@ from sbopt.evaluate import Evaluation, evaluate
 from sbopt.families.base import Family
 from sbopt.families.symmetry import Reduction
 from sbopt.families.symmetry import reduction as symmetry_reduction
+from sbopt.nlp import pool
 from sbopt.nlp.problem import FamilyNLP, FullProblem, Mechanism, full_problem, scene_parameters
 from sbopt.nlp.projection import Projection
 from sbopt.nlp.result import OptimizationResult
@@ -158,16 +159,25 @@ class FamilySolver:
         shape = (reference.canonical_key(symmetric=False), len(reference.segments), mech)
         key = shape + (red,)
         if fresh or key not in self._nlps:
-            self._nlps[key] = FamilyNLP(self.family, reference, mech, x_ref, p_ref, self.angle_margin, self.options,
-                                        reduction=red, full=lambda: self._full_problem(shape, reference, mech))
+            # a problem kept from another scene or start is reused where its rows are the ones chosen here, i.e.
+            # where it is the problem made here (sbopt.nlp.pool); otherwise one is made
+            pk = pool.key_of(self.family, reference, mech, red, self.angle_margin, self.options, "stress")
+            nlp = pool.find(pk, reference, x_ref, p_ref)
+            if nlp is None:
+                nlp = FamilyNLP(self.family, reference, mech, x_ref, p_ref, self.angle_margin, self.options,
+                                reduction=red, full=lambda: self._full_problem(shape, reference, mech, pk))
+                pool.keep(pk, nlp)
+            self._nlps[key] = nlp
         return self._nlps[key]
 
-    def _full_problem(self, shape: tuple, reference: Configuration, mech: Mechanism) -> FullProblem:
+    def _full_problem(self, shape: tuple, reference: Configuration, mech: Mechanism, key=None) -> FullProblem:
         """The expressions of the NLPs of one topology and mechanism (:class:`sbopt.nlp.problem.FullProblem`),
         kept for the next NLP of the same ones within a :meth:`solve`: the symmetry-breaking check's full
-        NLP follows the reduced one it checks, and is then made from the same expressions."""
+        NLP follows the reduced one it checks, and is then made from the same expressions. Otherwise those
+        kept from another scene (``key``: :func:`sbopt.nlp.pool.key_of`), the same expressions."""
         if self._full is None or self._full[0] != shape:
-            self._full = (shape, full_problem(self.family, reference, mech, self.angle_margin))
+            made = pool.full_problem(key, lambda: full_problem(self.family, reference, mech, self.angle_margin))
+            self._full = (shape, made)
         return self._full[1]
 
     def _project(self, reference: Configuration, scene: Scene, theta0: np.ndarray, red: Reduction | None):

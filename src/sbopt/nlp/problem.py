@@ -29,6 +29,7 @@ into them, and the full NLP uses them as they are (:class:`FamilyNLP`).
 
 from __future__ import annotations
 
+import copy
 import pickle
 from dataclasses import dataclass
 
@@ -47,7 +48,7 @@ from sbopt.statics import ForceLayout, statics_system
 from sbopt.tolerances import DEFAULT
 
 __all__ = ["Mechanism", "FamilyNLP", "FullProblem", "full_problem", "IPOPT_OPTIONS", "LBFGS", "scene_parameters",
-           "independent_rows", "add_topology", "reduced_parameters", "reduced_bounds"]
+           "independent_rows", "equality_jacobian", "rows_at", "add_topology", "reduced_parameters", "reduced_bounds"]
 
 @dataclass(frozen=True)
 class Mechanism:
@@ -70,15 +71,30 @@ def independent_rows(G, x, p, lbg, ubg, x_ref, p_ref, tol: float = DEFAULT.rank,
     ``jacobian``: the symbolic Jacobian of all of ``G`` when the caller has it (its equality rows are
     then read: the same numbers as their own Jacobian).
     """
+    return rows_at(equality_jacobian(G, x, p, lbg, ubg, jacobian), lbg, ubg, x_ref, p_ref, tol)
+
+
+def equality_jacobian(G, x, p, lbg, ubg, jacobian=None) -> ca.Function | None:
+    """The function ``(x, p) -> `` the Jacobian of the equality rows of ``G`` (None: no equalities), which
+    :func:`rows_at` reads; ``jacobian`` as in :func:`independent_rows`."""
+    eq = np.flatnonzero(lbg == ubg)
+    if not len(eq):
+        return None
+    # the equality rows' Jacobian alone (the inequalities' rows are never read; a quarter of the time
+    # of the whole Jacobian on a 11x12 lattice's 2224 rows, the same numbers)
+    Jeq = ca.jacobian(G[eq.tolist()], x) if jacobian is None else jacobian[eq.tolist(), :]
+    return ca.Function("J", [x, p], [Jeq])
+
+
+def rows_at(jac_eq: ca.Function | None, lbg, ubg, x_ref, p_ref, tol: float = DEFAULT.rank) -> np.ndarray:
+    """The rows :func:`independent_rows` keeps at ``(x_ref, p_ref)``, from :func:`equality_jacobian`'s
+    function (a problem kept in memory chooses its rows at a new point with it, :mod:`sbopt.nlp.pool`)."""
     import scipy.linalg
 
     eq = np.flatnonzero(lbg == ubg)
     keep_eq = eq
-    if len(eq):
-        # the equality rows' Jacobian alone (the inequalities' rows are never read; a quarter of the time
-        # of the whole Jacobian on a 11x12 lattice's 2224 rows, the same numbers)
-        Jeq = ca.jacobian(G[eq.tolist()], x) if jacobian is None else jacobian[eq.tolist(), :]
-        J = _dense(ca.Function("J", [x, p], [Jeq])(x_ref, p_ref))
+    if jac_eq is not None:
+        J = _dense(jac_eq(x_ref, p_ref))
         if not np.all(np.isfinite(J)):
             raise RuntimeError("the constraints are not finite at the reference point (degenerate geometry)")
         _, R, piv = scipy.linalg.qr(J.T, pivoting=True, mode="economic")
@@ -330,7 +346,11 @@ class FamilyNLP:
         # constraint Jacobian is its kept rows (CasADi would otherwise differentiate the kept rows again
         # when the first solver is made: 90 % of making a quasi-Newton solver; the same numbers)
         J = ca.jacobian(G, x)
-        keep = independent_rows(G, x, p, lbg, ubg, x_ref, p_ref, jacobian=J)
+        # the rank test's function is kept: a problem kept in memory chooses its rows at another point with it
+        # (sbopt.nlp.pool), and is reused there only where they are these rows
+        self._jac_eq = equality_jacobian(G, x, p, lbg, ubg, jacobian=J)
+        keep = rows_at(self._jac_eq, lbg, ubg, x_ref, p_ref)
+        self.keep = keep
         self.dropped = int(len(lbg) - len(keep))
         if len(keep):
             G, J = G[keep.tolist()], J[keep.tolist(), :]
@@ -387,6 +407,7 @@ class FamilyNLP:
             return False
         # the force layout without its symbolic cone coefficients (the NLP holds them)
         self.layout = ForceLayout(n_seg, tuple(comp), tuple(static), ())
+        self._jac_eq, self.keep = None, None  # the rows it was made with are not known: never reused elsewhere
         self._fg = fg
         self._solvers_from(fg, options)
         return True
@@ -399,6 +420,22 @@ class FamilyNLP:
         x, p = ca.SX.sym("x", self.n_vars), ca.SX.sym("p", 5)
         f, g = fg(x, p)
         self.solvers = CompiledSolvers({"x": x, "p": p, "f": f, "g": g}, self.family.kind, options, derivatives)
+
+    def rows_chosen_at(self, x_ref, p_ref) -> np.ndarray | None:
+        """The rows this problem's rank test keeps at ``(x_ref, p_ref)`` (what a problem made there keeps), or
+        None for a problem read from the disk cache (its rank test is not kept)."""
+        if self._jac_eq is None or self.keep is None:
+            return None
+        return rows_at(self._jac_eq, self._lbg_all, self._ubg_all, x_ref, p_ref)
+
+    def moved_to(self, reference: Configuration, x_ref, p_ref) -> "FamilyNLP":
+        """This problem as if made at ``reference`` and ``(x_ref, p_ref)`` (a shallow copy: the compiled
+        functions and solvers are shared). Only :mod:`sbopt.nlp.pool` calls it, where the rows chosen there are
+        this problem's rows."""
+        out = copy.copy(self)
+        out.reference = reference
+        out.x_ref, out.p_ref = np.array(x_ref, float), np.array(p_ref, float)
+        return out
 
     def built_at(self, x_ref, p_ref) -> bool:
         """Were the independent equalities chosen at this reference point?"""

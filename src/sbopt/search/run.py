@@ -59,7 +59,7 @@ from sbopt.evaluate import evaluate
 from sbopt.families.base import Family
 from sbopt.families.basic import coincides_with_mirror
 from sbopt.families.spec import family_from_spec, family_spec
-from sbopt.nlp import FamilySolver, OptimizationResult, cache
+from sbopt.nlp import FamilySolver, OptimizationResult, cache, pool
 from sbopt.resources import limit_blas_for_process, on_single_threaded_blas
 from sbopt.scene import Scene
 from sbopt.search.identity import keys as result_keys
@@ -135,8 +135,16 @@ def solvers() -> dict[str, FamilySolver]:
 
 
 def clear_solvers(replace: dict[str, FamilySolver] | None = None) -> None:
-    """Forget this process's compiled solvers (as a new process would start), or put ``replace`` in
-    their place (a test's own solvers)."""
+    """Forget this process's compiled solvers and kept problems (as a new process would start), or put
+    ``replace`` in their place (a test's own solvers)."""
+    _fresh_state(replace)
+    pool.clear()
+
+
+def _fresh_state(replace: dict[str, FamilySolver] | None = None) -> None:
+    """The solver state a :func:`solve_families` call starts from: no solvers (or ``replace``), no base
+    optima. The problems kept in :mod:`sbopt.nlp.pool` stay: one is reused only where it is the problem that
+    would be made (so the outcomes are the same as a new process's)."""
     _SOLVERS.clear()
     _BASELINE.clear()
     _BASE_OPTIMA.clear()
@@ -158,6 +166,7 @@ def _solver(family: Family) -> FamilySolver:
         # here cost 73 ms a time, on every family once the process's memory stays above the budget
         while len(_SOLVERS) > 1:
             del _SOLVERS[next(iter(_SOLVERS))]
+        pool.clear()  # the problems kept for other scenes too, or the dropped solvers' problems stay
     return solver
 
 
@@ -406,8 +415,9 @@ def solve_families(scene: Scene, families: Sequence[Family], workers: int | None
     ``workers``: processes (default: all cores; 1: this process). Families without a plain-data
     form (user layouts) are solved in this process. ``screen=False`` sends every family to the NLP
     (a second method for the tests: the screens must not change what is found). Each call starts from a
-    fresh solver state (:func:`clear_solvers`): the outcomes do not depend on what the process solved
-    before, so a catalogue's scene is what ``sbopt rank`` gives for it alone.
+    fresh solver state: the outcomes do not depend on what the process solved
+    before, so a catalogue's scene is what ``sbopt rank`` gives for it alone (the problems kept in
+    :mod:`sbopt.nlp.pool` are reused only where they are exactly the problems made anew).
     """
     fams = list(families)
     workers = default_workers() if workers is None else int(workers)
@@ -415,8 +425,9 @@ def solve_families(scene: Scene, families: Sequence[Family], workers: int | None
     # the family, the scene and the settings only, never on what this process solved before (a reused NLP
     # keeps the independent rows chosen at another scene's start, and IPOPT's path depends on them: a
     # frictional 4x4 / 3 ranking at tan(beta) = 1.0 decided one family fewer after one at 0.8, and a
-    # catalogue on a process pool changed from run to run with the order its workers took the scenes in)
-    clear_solvers()
+    # catalogue on a process pool changed from run to run with the order its workers took the scenes in). The
+    # problems kept in sbopt.nlp.pool stay: they are reused only where they are the problems made anew
+    _fresh_state()
     bar = None
     if progress:
         from tqdm.auto import tqdm
