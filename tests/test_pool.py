@@ -27,40 +27,33 @@ def empty_pool(monkeypatch):
     pool.clear()
 
 
-def _problem_at(family, scene):
-    """The NLPs a solve of ``family`` from its default start in ``scene`` makes, with their pool keys."""
-    made = []
-    real = pool.keep
+def _calls_to(name, family, scene):
+    """``(arguments, result)`` of every call to ``pool.<name>`` during a solve of ``family`` from its default
+    start in ``scene``."""
+    calls = []
+    real = getattr(pool, name)
 
-    def keep(key, nlp):
-        made.append((key, nlp))
-        real(key, nlp)
+    def spy(*args):
+        out = real(*args)
+        calls.append((args, out))
+        return out
 
-    pool.keep = keep
+    setattr(pool, name, spy)
     try:
         FamilySolver(family).solve(scene)
     finally:
-        pool.keep = real
-    return made
+        setattr(pool, name, real)
+    return calls
+
+
+def _problem_at(family, scene):
+    """The NLPs a solve of ``family`` in ``scene`` makes, with their pool keys."""
+    return [args for args, _ in _calls_to("keep", family, scene)]
 
 
 def _found_at(family, scene):
     """The problems the pool returned during a solve of ``family`` in ``scene``, with where they were asked."""
-    found = []
-    real = pool.find
-
-    def find(key, reference, x_ref, p_ref):
-        got = real(key, reference, x_ref, p_ref)
-        if got is not None:
-            found.append((reference, x_ref, p_ref, got))
-        return got
-
-    pool.find = find
-    try:
-        FamilySolver(family).solve(scene)
-    finally:
-        pool.find = real
-    return found
+    return [(*args[1:], got) for args, got in _calls_to("find", family, scene) if got is not None]
 
 
 # scene pairs where the second scene's first problem has the rows the first scene's had (which rows the rank
