@@ -152,7 +152,7 @@ class FamilySolver:
         self.check_failed = bool(check_failed)
         self._nlps: dict[tuple, FamilyNLP] = {}
         self._proj: dict[tuple, Projection] = {}
-        self._full: tuple | None = None  # (topology and mechanism, FullProblem) during a solve
+        self._full: tuple | None = None  # (topology and mechanism, pool key, FullProblem) during a solve
 
     def _nlp(self, reference: Configuration, mech: Mechanism, x_ref, p_ref, red: Reduction | None,
              fresh: bool = False) -> FamilyNLP:
@@ -166,7 +166,10 @@ class FamilySolver:
             if nlp is None:
                 nlp = FamilyNLP(self.family, reference, mech, x_ref, p_ref, self.angle_margin, self.options,
                                 reduction=red, full=lambda: self._full_problem(shape, reference, mech, pk))
-                pool.keep(pk, nlp)
+                if pk is not None and self._full is not None and self._full[1] == pk.full:
+                    # kept only when made from this layout's own expressions (the solve's kept ones are chosen by
+                    # ``shape``, which another layout of the same topology shares)
+                    pool.keep(pk, nlp)
             self._nlps[key] = nlp
         return self._nlps[key]
 
@@ -177,8 +180,8 @@ class FamilySolver:
         kept from another scene (``key``: :func:`sbopt.nlp.pool.key_of`), the same expressions."""
         if self._full is None or self._full[0] != shape:
             made = pool.full_problem(key, lambda: full_problem(self.family, reference, mech, self.angle_margin))
-            self._full = (shape, made)
-        return self._full[1]
+            self._full = (shape, None if key is None else key.full, made)
+        return self._full[2]
 
     def _project(self, reference: Configuration, scene: Scene, theta0: np.ndarray, red: Reduction | None):
         key = (reference.canonical_key(symmetric=False), red)

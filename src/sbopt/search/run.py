@@ -38,6 +38,8 @@ every worker (:func:`sbopt.resources.single_threaded_blas`, where the measuremen
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import dataclasses
 import json
 import logging
@@ -85,15 +87,16 @@ SEARCH_ROUNDS = 2
 #: call (each starts fresh): a family's further starts reuse its NLPs, and memory stays bounded however
 #: many families a ranking has.
 MAX_SOLVERS = 128
-#: ... and fewer when the process's resident memory has grown by more than this many bytes since its
-#: first kept solver (a notebook or a test session that holds much else keeps its own share): then the
-#: kept solvers are dropped (a dropped one is rebuilt from the on-disk cache when its family comes again).
+#: ... and fewer when the memory the process holds in use (:func:`heap_bytes`) has grown by more than this
+#: many bytes since its first kept solver (a notebook or a test session that holds much else keeps its own
+#: share): then the kept solvers and the problems kept across scenes (:mod:`sbopt.nlp.pool`) are dropped (a
+#: dropped one is rebuilt from the on-disk cache when its family comes again).
 #: Measured at 8x8 / 6 (two processes): 128 solvers, peak 890 MB per process; 8 solvers, 409 MB,
 #: the same time; the big lattices' NLPs are what fills it.
 SOLVER_MEMORY = 400 * 2**20
 
 _SOLVERS: dict[str, FamilySolver] = {}  # per process: one solver (compiled NLPs) per family, in LRU order
-_BASELINE: list[int] = []  # this process's resident memory when its first solver was kept
+_BASELINE: list[int] = []  # the memory this process held in use (heap_bytes) when its first solver was kept
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,23 +140,28 @@ def solvers() -> dict[str, FamilySolver]:
 def clear_solvers(replace: dict[str, FamilySolver] | None = None) -> None:
     """Forget this process's compiled solvers and kept problems (as a new process would start), or put
     ``replace`` in their place (a test's own solvers)."""
-    _fresh_state(replace)
     pool.clear()
+    _fresh_state(replace)
 
 
 def _fresh_state(replace: dict[str, FamilySolver] | None = None) -> None:
     """The solver state a :func:`solve_families` call starts from: no solvers (or ``replace``), no base
-    optima. The problems kept in :mod:`sbopt.nlp.pool` stay: one is reused only where it is the problem that
-    would be made (so the outcomes are the same as a new process's)."""
+    optima. The problems kept in :mod:`sbopt.nlp.pool` stay (one is reused only where it is the problem that
+    would be made, so the outcomes are the same as a new process's), and so does the memory baseline while
+    they do: what they hold counts against :data:`SOLVER_MEMORY` (measured, with the baseline taken afresh
+    at every call: a serial 8-scene catalogue at 6x6 / 4 grew by about 155 MB a scene, to 1.4 GB). When it is
+    spent already, they are dropped and the next solver takes the baseline again."""
     _SOLVERS.clear()
-    _BASELINE.clear()
     _BASE_OPTIMA.clear()
+    if not pool.stats()["kept"] or (_BASELINE and heap_bytes() - _BASELINE[0] > SOLVER_MEMORY):
+        pool.clear()
+        _BASELINE.clear()
     _SOLVERS.update(replace or {})
 
 
 def _solver(family: Family) -> FamilySolver:
     if not _SOLVERS and not _BASELINE:
-        _BASELINE.append(resident_bytes())
+        _BASELINE.append(heap_bytes())
     solver = _SOLVERS.pop(family.name, None)
     if solver is None:
         # the search drops unsuccessful NLP results unread: no evaluator run at their theta*
@@ -161,13 +169,46 @@ def _solver(family: Family) -> FamilySolver:
     _SOLVERS[family.name] = solver  # most recent last
     while len(_SOLVERS) > MAX_SOLVERS:
         del _SOLVERS[next(iter(_SOLVERS))]
-    if len(_SOLVERS) > 1 and resident_bytes() - (_BASELINE[0] if _BASELINE else 0) > SOLVER_MEMORY:
+    if ((len(_SOLVERS) > 1 or pool.stats()["kept"])
+            and heap_bytes() - (_BASELINE[0] if _BASELINE else 0) > SOLVER_MEMORY):
         # a dropped solver is freed by reference counting (a test): no garbage collection is run, which
         # here cost 73 ms a time, on every family once the process's memory stays above the budget
         while len(_SOLVERS) > 1:
             del _SOLVERS[next(iter(_SOLVERS))]
         pool.clear()  # the problems kept for other scenes too, or the dropped solvers' problems stay
     return solver
+
+
+class _MallInfo2(ctypes.Structure):
+    _fields_ = [(n, ctypes.c_size_t) for n in ("arena", "ordblks", "smblks", "hblks", "hblkhd", "usmblks", "fsmblks",
+                                               "uordblks", "fordblks", "keepcost")]
+
+
+def _mallinfo2():
+    try:
+        fn = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").mallinfo2
+    except (OSError, AttributeError):  # pragma: no cover - not glibc >= 2.33
+        return None
+    fn.restype = _MallInfo2
+    return fn
+
+
+_MALLINFO = []  # [glibc's mallinfo2 or None], looked up once
+
+
+def heap_bytes() -> int:
+    """The bytes this process's allocator holds in use now (glibc's ``mallinfo2``: small blocks plus mapped
+    ones), else :func:`resident_bytes`. What the memory budget counts: unlike the resident size, it falls
+    when kept solvers and problems are freed (the allocator keeps freed pages mapped, so the resident size
+    of a process only grows; measured, a budget on it dropped the kept problems at every family of a
+    catalogue after its first scene at 6x6 / 4, and the baseline taken again after that let the process grow
+    by the budget once more at each drop)."""
+    if not _MALLINFO:
+        _MALLINFO.append(_mallinfo2())
+    if _MALLINFO[0] is None:  # pragma: no cover
+        return resident_bytes()
+    m = _MALLINFO[0]()
+    return int(m.uordblks + m.hblkhd)
 
 
 def resident_bytes() -> int:
@@ -455,9 +496,9 @@ def solve_families(scene: Scene, families: Sequence[Family], workers: int | None
 
             ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
             with ProcessPoolExecutor(max_workers=min(workers, len(remote)), mp_context=ctx,
-                                     initializer=limit_blas_for_process) as pool:  # the worker's own BLAS
+                                     initializer=limit_blas_for_process) as executor:  # the worker's own BLAS
                 tasks = [(s, scene.to_dict(), retries, seed, screen, keys[i]) for i, s in remote]
-                for (i, _), oc in zip(remote, pool.map(_task, tasks, chunksize=1)):
+                for (i, _), oc in zip(remote, executor.map(_task, tasks, chunksize=1)):
                     out[i] = oc
                     if bar is not None:
                         bar.update()
