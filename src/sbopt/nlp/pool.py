@@ -12,8 +12,8 @@ the same rows is the same expression graph, and the same answers to the last bit
 :func:`find` runs the rank test at the new point with the kept problem's own Jacobian function (the
 numbers the new problem's would give) and returns the kept problem only where the rows it chooses are the
 kept problem's rows; otherwise the caller makes a new one and :func:`keep` adds it. A search that reuses
-these problems therefore gives what it gives without them (measured: a catalogue's rankings, in
-``docs/ranking.md``, "Catalogues"); it only does not make them again. That is the difference from reusing a
+these problems therefore gives what it gives without them (measured on catalogues, ``docs/ranking.md``,
+"Reuse across scenes, exactly"); it only does not make them again. That is the difference from reusing a
 problem whatever its rows (which made a ranking depend on the scenes ranked before it in the process).
 
 At most :data:`MAX_KEPT` problems of at most :data:`MAX_VARS` variables are kept, the most recently used;
