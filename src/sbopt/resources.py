@@ -34,6 +34,8 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+import ctypes
+import ctypes.util
 import functools
 import os
 import re
@@ -42,7 +44,7 @@ import threading
 from sbopt.errors import InputError, ResourceError
 
 __all__ = ["parse_memory", "default_limit", "current_limit", "memory_limit", "check_memory", "format_bytes",
-           "single_threaded_blas", "on_single_threaded_blas", "limit_blas_for_process"]
+           "single_threaded_blas", "on_single_threaded_blas", "limit_blas_for_process", "heap_bytes", "resident_bytes"]
 
 _LIMIT: contextvars.ContextVar[int | None] = contextvars.ContextVar("sbopt_memory_limit", default=None)
 _UNITS = {"": 1, "B": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
@@ -143,3 +145,45 @@ def on_single_threaded_blas(fn):
         with single_threaded_blas():
             return fn(*args, **kwargs)
     return wrapper
+
+
+class _MallInfo2(ctypes.Structure):
+    _fields_ = [(n, ctypes.c_size_t) for n in ("arena", "ordblks", "smblks", "hblks", "hblkhd", "usmblks", "fsmblks",
+                                               "uordblks", "fordblks", "keepcost")]
+
+
+def _mallinfo2():
+    try:
+        fn = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").mallinfo2
+    except (OSError, AttributeError):  # pragma: no cover - not glibc >= 2.33
+        return None
+    fn.restype = _MallInfo2
+    return fn
+
+
+_MALLINFO = []  # [glibc's mallinfo2 or None], looked up once
+
+
+def heap_bytes() -> int:
+    """The bytes this process's allocator holds in use now (glibc's ``mallinfo2``: small blocks plus mapped
+    ones), else :func:`resident_bytes`. What the memory budget counts: unlike the resident size, it falls
+    when kept solvers and problems are freed (the allocator keeps freed pages mapped, so the resident size
+    of a process only grows; measured, a budget on it dropped the kept problems at every family of a
+    catalogue after its first scene at 6x6 / 4, and the baseline taken again after that let the process grow
+    by the budget once more at each drop)."""
+    if not _MALLINFO:
+        _MALLINFO.append(_mallinfo2())
+    if _MALLINFO[0] is None:  # pragma: no cover
+        return resident_bytes()
+    m = _MALLINFO[0]()
+    return int(m.uordblks + m.hblkhd)
+
+
+def resident_bytes() -> int:
+    """This process's resident memory now (Linux ``/proc/self/statm``; 0 where it cannot be read, and
+    then only :data:`sbopt.search.run.MAX_SOLVERS` bounds the solvers kept)."""
+    try:
+        with open("/proc/self/statm") as fh:
+            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):  # pragma: no cover - not Linux
+        return 0

@@ -125,8 +125,8 @@ def find(key: Key | None, reference, x_ref, p_ref):
         if "not finite" not in str(exc):
             raise
         return None  # the new problem's own rank test says so when it is made
-    for nlp in kept:
-        if rows is not None and np.array_equal(rows, nlp.keep):
+    for nlp in kept if rows is not None else ():
+        if np.array_equal(rows, nlp.keep):
             _KEPT.move_to_end(key)
             _STATS["hits"] += 1
             return nlp.moved_to(reference, x_ref, p_ref)

@@ -38,8 +38,6 @@ every worker (:func:`sbopt.resources.single_threaded_blas`, where the measuremen
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
 import dataclasses
 import json
 import logging
@@ -62,7 +60,7 @@ from sbopt.families.base import Family
 from sbopt.families.basic import coincides_with_mirror
 from sbopt.families.spec import family_from_spec, family_spec
 from sbopt.nlp import FamilySolver, OptimizationResult, cache, pool
-from sbopt.resources import limit_blas_for_process, on_single_threaded_blas
+from sbopt.resources import heap_bytes, limit_blas_for_process, on_single_threaded_blas
 from sbopt.scene import Scene
 from sbopt.search.identity import keys as result_keys
 from sbopt.search.screen import steepness_verdict, topology_verdict
@@ -177,48 +175,6 @@ def _solver(family: Family) -> FamilySolver:
             del _SOLVERS[next(iter(_SOLVERS))]
         pool.clear()  # the problems kept for other scenes too, or the dropped solvers' problems stay
     return solver
-
-
-class _MallInfo2(ctypes.Structure):
-    _fields_ = [(n, ctypes.c_size_t) for n in ("arena", "ordblks", "smblks", "hblks", "hblkhd", "usmblks", "fsmblks",
-                                               "uordblks", "fordblks", "keepcost")]
-
-
-def _mallinfo2():
-    try:
-        fn = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").mallinfo2
-    except (OSError, AttributeError):  # pragma: no cover - not glibc >= 2.33
-        return None
-    fn.restype = _MallInfo2
-    return fn
-
-
-_MALLINFO = []  # [glibc's mallinfo2 or None], looked up once
-
-
-def heap_bytes() -> int:
-    """The bytes this process's allocator holds in use now (glibc's ``mallinfo2``: small blocks plus mapped
-    ones), else :func:`resident_bytes`. What the memory budget counts: unlike the resident size, it falls
-    when kept solvers and problems are freed (the allocator keeps freed pages mapped, so the resident size
-    of a process only grows; measured, a budget on it dropped the kept problems at every family of a
-    catalogue after its first scene at 6x6 / 4, and the baseline taken again after that let the process grow
-    by the budget once more at each drop)."""
-    if not _MALLINFO:
-        _MALLINFO.append(_mallinfo2())
-    if _MALLINFO[0] is None:  # pragma: no cover
-        return resident_bytes()
-    m = _MALLINFO[0]()
-    return int(m.uordblks + m.hblkhd)
-
-
-def resident_bytes() -> int:
-    """This process's resident memory now (Linux ``/proc/self/statm``; 0 where it cannot be read, and
-    then only :data:`MAX_SOLVERS` bounds the solvers kept)."""
-    try:
-        with open("/proc/self/statm") as fh:
-            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
-    except (OSError, ValueError, IndexError):  # pragma: no cover - not Linux
-        return 0
 
 
 def _usable(res: OptimizationResult) -> bool:
