@@ -45,11 +45,38 @@ _WRAP = ("import resource, subprocess, sys; r = subprocess.run(sys.argv[1:]); "
          "sys.exit(r.returncode)")
 
 
-def run_rank(cells: int, refl: int, cache_dir: str, workers: int, timeout: float, results: bool = True) -> dict:
+#: The subprocesses' compiled bytecode: a folder of this benchmark's own (``PYTHONPYCACHEPREFIX``), filled by
+#: one small ranking before the first timed one. A user's Python keeps the bytecode of the modules it imports
+#: (pip compiles an installed package's, and an editable install's is written at its first import), so a
+#: user's second process does not compile sbopt's sources again; this sandbox sets PYTHONDONTWRITEBYTECODE=1,
+#: under which every process would (about 0.1 to 0.25 s of a start-up, measured). ``bytecode=False`` in
+#: :func:`run_rank` measures that way too, for comparison.
+_PYCACHE: list[str] = []
+
+
+def _python_env(env: dict, bytecode: bool) -> dict:
+    env = dict(env)
+    if not bytecode:
+        env["PYTHONDONTWRITEBYTECODE"] = "1"
+        env.pop("PYTHONPYCACHEPREFIX", None)
+        return env
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    if not _PYCACHE:
+        _PYCACHE.append(tempfile.mkdtemp(prefix="sbopt-bench-pyc-"))
+        warm = dict(env, PYTHONPYCACHEPREFIX=_PYCACHE[0])
+        subprocess.run([sys.executable, "-m", "sbopt.cli", "rank", "--aspect", str(ASPECT), "--mu", str(MU),
+                        "--max-cells", "2", "--max-reflections", "1", "--workers", "2", "--no-cache",
+                        "--no-progress"], capture_output=True, env=warm, check=True)
+    env["PYTHONPYCACHEPREFIX"] = _PYCACHE[0]
+    return env
+
+
+def run_rank(cells: int, refl: int, cache_dir: str, workers: int, timeout: float, results: bool = True,
+             bytecode: bool = True) -> dict:
     cmd = [sys.executable, "-c", _WRAP, sys.executable, "-m", "sbopt.cli", "rank", "--aspect", str(ASPECT),
            "--mu", str(MU), "--max-cells", str(cells), "--max-reflections", str(refl), "--workers", str(workers),
            "--no-progress"]
-    env = dict(os.environ, SBOPT_CACHE_DIR=cache_dir, PYTHONPATH=str(ROOT / "src"))
+    env = _python_env(dict(os.environ, SBOPT_CACHE_DIR=cache_dir, PYTHONPATH=str(ROOT / "src")), bytecode)
     env.pop("SBOPT_NO_RESULT_CACHE", None)
     if not results:
         env["SBOPT_NO_RESULT_CACHE"] = "1"

@@ -17,7 +17,9 @@ Prints a table and writes ``report.md`` and ``report.csv`` into ``--out``. Rows:
 - ``sbopt rank`` for one scene as a subprocess (start-up included, ``--workers 2``) at issue 12's
   limits: 4x4 / 3 and 8x8 / 6 on a fresh cache folder, 8x8 / 6 again on the same folder (warm),
   12x12 / 6 with its peak RSS (``--quick``: 2x2 / 1 cold and warm), through
-  ``benchmarks/rank_limits.py``'s runner; the error is the best s minus the paper's s_min;
+  ``benchmarks/rank_limits.py``'s runner; the error is the best s minus the paper's s_min. The
+  subprocesses read Python bytecode compiled once before them (as a user's Python keeps it); one more
+  4x4 / 3 row has every process compile sbopt's sources, as this sandbox's PYTHONDONTWRITEBYTECODE=1 does;
 - a catalogue (``sbopt.catalogue.sweep``) of 100 aspect ratios at 4x4 / 3 on a fresh cache folder
   (``--quick``: 10);
 - the targets of issue 12 (and issue 8's on accuracy and the layout LP) against these rows.
@@ -234,7 +236,9 @@ def layout_rows(grids, full_max, runs):
 
 #: The rows of issue 12 (``benchmarks/rank_limits.py`` measures the same and more): (cells, reflections,
 #: cache). "cold" runs on a fresh cache folder; "warm" repeats the row before it on the same folder.
-RANK_LIMITS = [(4, 3, "cold"), (8, 6, "cold"), (8, 6, "warm"), (12, 6, "cold")]
+#: A fourth entry False: the sources compiled anew by every process, as this sandbox's PYTHONDONTWRITEBYTECODE=1
+#: has it (``rank_limits._python_env``; the other rows read bytecode compiled once before them, as a user's do).
+RANK_LIMITS = [(4, 3, "cold"), (4, 3, "cold", False), (8, 6, "cold"), (8, 6, "warm"), (12, 6, "cold")]
 QUICK_RANK_LIMITS = [(2, 1, "cold"), (2, 1, "warm")]
 
 
@@ -247,10 +251,11 @@ def rank_rows(limits, profile_small: bool, timeout: float):
     import rank_limits as rl
 
     rows, cache = [], None
-    for cells, refl, kind in limits:
+    for cells, refl, kind, *more in limits:
+        bytecode = more[0] if more else True
         if kind == "cold":
             cache = tempfile.mkdtemp(prefix="sbopt-bench-")
-        r = rl.run_rank(cells, refl, cache, 2, timeout)
+        r = rl.run_rank(cells, refl, cache, 2, timeout, bytecode=bytecode)
         case = (f"tan(beta) = {rl.ASPECT}, mu = {rl.MU}, lattices <= {cells}x{cells}, paths <= {refl} reflections"
                 + (f" ({r['families']} families)" if "families" in r else ""))
         ok = "note" not in r
@@ -259,10 +264,12 @@ def rank_rows(limits, profile_small: bool, timeout: float):
             counts = {k[2:]: v for k, v in r.items() if k.startswith("n_")}
             note = (f"best: {r['best']}; outcomes {counts}; peak RSS {r['peak_rss_mb']:.0f} MB; "
                     "error: best s - s_min (paper), >= 0")
-        rows.append(_row(section="rank", case=case, method=f"sbopt rank --workers 2 (subprocess), {kind} cache",
+        method = f"sbopt rank --workers 2 (subprocess), {kind} cache" + (
+            "" if bytecode else ", sources compiled by every process (PYTHONDONTWRITEBYTECODE=1)")
+        rows.append(_row(section="rank", case=case, method=method,
                          runs=1, median_s=r["wall_s"], min_s=r["wall_s"], s_err=r.get("gap_to_s_min", ""),
                          success=ok, note=note, peak_rss_mb=r.get("peak_rss_mb", float("nan"))))
-        print(f"rank {cells}/{refl} {kind}: {r['wall_s']:.1f} s", flush=True)
+        print(f"rank {cells}/{refl} {kind}{'' if bytecode else ' (no bytecode)'}: {r['wall_s']:.1f} s", flush=True)
     profile = profile_rank(4, 3) if profile_small else None
     return rows, profile
 

@@ -21,6 +21,7 @@ from sbopt.families import path_family, reflecting_paths
 from sbopt.ranking import Ranking, rank
 from sbopt.scene import Scene
 from sbopt.search.generate import PATH_COUNTS, generate_families
+from sbopt.search import run
 from sbopt.search.run import VERDICTS
 
 SCREEN_SCENES = [Scene.from_aspect(0.3, mu=0.2176), Scene.from_aspect(0.6, mu=0.2176),
@@ -93,6 +94,27 @@ def test_outcomes_account_for_every_family_and_workers_do_not_change_the_answer(
     assert ("compare the decided families only" in d["optimum"].get("note", "")) == (counts["solver_failed"] > 0)
     old = dict(d, optimum={k: v for k, v in d["optimum"].items() if k != "undecided"})  # a file from before
     assert Ranking.from_dict(old).optimum["undecided"] == counts["solver_failed"]
+
+
+def test_the_pool_gets_paths_first_then_the_longest_families():
+    """The order a process pool gets the families in (``run._hand_out_key``; DERIVATION, its docstring): every
+    reflecting path before any mirror pair (a pair starts at its base path's optimum), and within each group
+    the estimated work never rises; a lattice multiple (one evaluation with frictionless walls) comes after
+    the coprime lattices of as many parameters. The answer does not depend on the order (the test above)."""
+    sc = Scene.from_aspect(0.6, mu=0.2176)
+    fams = generate_families(4, 3)
+    order = sorted(fams, key=lambda f: run._hand_out_key(f, sc))
+    kinds = [f.kind for f in order]
+    n_paths = kinds.count("path")
+    assert set(kinds[:n_paths]) == {"path"} and "path" not in kinds[n_paths:]
+    for group in (order[:n_paths], order[n_paths:]):
+        work = [-run._hand_out_key(f, sc)[1] for f in group]
+        assert work == sorted(work, reverse=True)
+    lat = {f.name: f for f in fams if f.kind == "lattice"}
+    assert lat["lattice 2x2"].n_params == lat["lattice 2x1"].n_params + 1  # the multiple has more parameters
+    assert -run._hand_out_key(lat["lattice 2x2"], sc)[1] < -run._hand_out_key(lat["lattice 2x1"], sc)[1]
+    frictional = Scene.from_aspect(0.6, mu=0.2176, wall_friction=0.1)  # there a multiple is a full NLP
+    assert -run._hand_out_key(lat["lattice 2x2"], frictional)[1] > -run._hand_out_key(lat["lattice 2x1"], frictional)[1]
 
 
 REFERENCE = [

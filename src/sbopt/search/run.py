@@ -399,6 +399,26 @@ def _solve_and_keep(family: Family, scene: Scene, retries: int, seed: int, scree
     return cache.remember(key, lambda: _decide(family, scene, retries, seed, screen), _encode, _decoder(family))
 
 
+#: Rough work of a family per parameter, by kind (serial CPU per parameter at 8x8 / 6, session 19: a mirror
+#: pair about twice a path, a path about one and a half lattices); only the order tasks are handed out in
+#: depends on it (:func:`_hand_out_key`), never an outcome.
+_WORK_PER_PARAMETER = {"mirrored": 3.0, "path": 1.5, "lattice": 1.0}
+
+
+def _hand_out_key(family: Family, scene: Scene) -> tuple:
+    """The order a process pool gets the families in: reflecting paths first (a mirror pair starts at its
+    base path's optimum and would otherwise decide the base itself, :func:`_base_optimum`), then every
+    other family, each group most work first (:data:`_WORK_PER_PARAMETER`; with frictionless walls a lattice
+    multiple is one evaluation). Handing the long families out first leaves short ones for the end, where
+    one worker would otherwise idle while the other finishes a mirror pair: the schedule of the measured
+    times at 4x4 / 3 and 8x8 / 6 then takes as long as the longest-first schedule of the true times.
+    The outcomes are the same in any order; they come back in the order of the families."""
+    work = _WORK_PER_PARAMETER.get(family.kind, 0.5) * max(int(family.n_params), 1)
+    if not scene.walls.frictional and _multiple_of(family) is not None:
+        work *= 0.2
+    return family.kind != "path", -work
+
+
 def _task(args) -> Outcome:
     spec, scene_dict, retries, seed, screen, key = args
     return _solve_and_keep(family_from_spec(spec), Scene.from_dict(scene_dict), retries, seed, screen, key)
@@ -445,6 +465,7 @@ def solve_families(scene: Scene, families: Sequence[Family], workers: int | None
         except Exception:  # noqa: BLE001 - no plain-data form: solved here
             specs.append((i, None))
     remote = [(i, s) for i, s in specs if s is not None] if workers > 1 and len(specs) > 1 else []
+    remote.sort(key=lambda task: _hand_out_key(fams[task[0]], scene))
     local = [i for i, s in specs if s is None] if remote else [i for i, _ in specs]
     try:
         if remote:
