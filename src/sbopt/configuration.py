@@ -32,15 +32,18 @@ import math
 from collections import OrderedDict
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
-import networkx as nx
 import numpy as np
 from shapely.geometry import Polygon
 
 from sbopt.arrangement import DEFAULT_TOL, ConfigurationError, build_arrangement
 from sbopt.box import GROUP, SLOPE_SIGN, WALL_MAP, WALLS
+from sbopt.graph_hash import weisfeiler_lehman_hash
 from sbopt.scene import Box
+
+if TYPE_CHECKING:  # networkx is imported where a graph is built: the search's keys need none (sbopt.graph_hash)
+    import networkx as nx
 
 __all__ = [
     "ConfigurationError",
@@ -252,6 +255,8 @@ class Configuration:
     @cached_property
     def graph(self) -> nx.MultiGraph:
         """Domains as nodes (polygon, area, contacts), band segments as edges (key = segment index)."""
+        import networkx as nx
+
         g = nx.MultiGraph(box=(self.box.width, self.box.height))
         for d in self.domains:
             g.add_node(d.index, polygon=d.polygon, area=d.area, contacts=dict(d.contacts),
@@ -305,12 +310,10 @@ class Configuration:
         maps = [(WALL_MAP[g], SLOPE_SIGN[g]) for g in (GROUP if symmetric else GROUP[:1])]
         keys = []
         for wmap, slope in maps:
-            g = nx.Graph()
             walls: dict[int, set] = {}
             for d in self.domains:
                 walls.setdefault(root(d.index), set()).update(wmap.get(w, w) for w in d.walls)
-            for r, ws in walls.items():
-                g.add_node(r, label=",".join(sorted(ws)))
+            labels = {r: ",".join(sorted(ws)) for r, ws in walls.items()}
             # MultiGraph -> Graph with the multiset (the set, for a skeleton) of slopes as edge label
             lab: dict[tuple[int, int], list[int]] = {}
             for k, seg in enumerate(self.segments):
@@ -318,9 +321,8 @@ class Configuration:
                     continue
                 a, b = root(seg.a), root(seg.b)
                 lab.setdefault((min(a, b), max(a, b)), []).append(seg.slope_sign * slope)
-            for (u, v), ls in lab.items():
-                g.add_edge(u, v, label=str(sorted(set(ls)) if sliding is not None else sorted(ls)))
-            keys.append(nx.weisfeiler_lehman_graph_hash(g, node_attr="label", edge_attr="label", iterations=4))
+            edges = {uv: str(sorted(set(ls)) if sliding is not None else sorted(ls)) for uv, ls in lab.items()}
+            keys.append(weisfeiler_lehman_hash(labels, edges, iterations=4))
         return min(keys)
 
     def _labels(self) -> tuple[dict, dict]:
@@ -336,9 +338,16 @@ class Configuration:
         """Same topology (domains labelled by walls, segments by slope sign), ignoring positions.
 
         When the domains are numbered alike (a layout rebuilt after a small move of its vertices) the
-        identity is an isomorphism and is found first; otherwise networkx searches for one (VF2)."""
+        identity is an isomorphism and is found first; layouts whose keys (:meth:`canonical_key`, unsymmetric)
+        differ are not isomorphic; otherwise networkx searches for an isomorphism (VF2)."""
         if self._labels() == other._labels():
             return True
+        # the key is a function of the same labels, invariant under renumbering: different keys, no isomorphism
+        # (equal keys can still be two layouts, which VF2 then tells apart)
+        if self.canonical_key(symmetric=False) != other.canonical_key(symmetric=False):
+            return False
+        import networkx as nx
+
         nm = lambda a, b: a["walls"] == b["walls"]  # noqa: E731
         em = lambda a, b: sorted(e["slope"] for e in a.values()) == sorted(e["slope"] for e in b.values())  # noqa: E731
         return nx.is_isomorphic(self.graph, other.graph, node_match=nm, edge_match=em)
