@@ -15,7 +15,8 @@ Prints a table and writes ``report.md`` and ``report.csv`` into ``--out``. Rows:
 - the layout LP (``sbopt.layout.layout_search``) at several grid sizes, with and without
   member adding;
 - ``sbopt rank`` for one scene as a subprocess (start-up included, ``--workers 2``) at issue 12's
-  limits: 4x4 / 3 and 8x8 / 6 on a fresh cache folder, 8x8 / 6 again on the same folder (warm),
+  limits: 4x4 / 3 (the median of five runs, each on a fresh cache folder) and 8x8 / 6 on a fresh cache
+  folder, 8x8 / 6 again on the same folder (warm),
   12x12 / 6 with its peak RSS (``--quick``: 2x2 / 1 cold and warm), through
   ``benchmarks/rank_limits.py``'s runner; the error is the best s minus the paper's s_min. The
   subprocesses read Python bytecode compiled once before them (as a user's Python keeps it); one more
@@ -238,7 +239,9 @@ def layout_rows(grids, full_max, runs):
 #: cache). "cold" runs on a fresh cache folder; "warm" repeats the row before it on the same folder.
 #: A fourth entry False: the sources compiled anew by every process, as this sandbox's PYTHONDONTWRITEBYTECODE=1
 #: has it (``rank_limits._python_env``; the other rows read bytecode compiled once before them, as a user's do).
-RANK_LIMITS = [(4, 3, "cold"), (4, 3, "cold", False), (8, 6, "cold"), (8, 6, "warm"), (12, 6, "cold")]
+#: A fifth: the runs of the row, each cold one on a fresh folder (the median and the least are reported; back-to-back
+#: runs of one command vary by 20 to 30 % on the 2-core machine, and the 4x4 / 3 target lies within that).
+RANK_LIMITS = [(4, 3, "cold", True, 5), (4, 3, "cold", False), (8, 6, "cold"), (8, 6, "warm"), (12, 6, "cold")]
 QUICK_RANK_LIMITS = [(2, 1, "cold"), (2, 1, "warm")]
 
 
@@ -253,23 +256,33 @@ def rank_rows(limits, profile_small: bool, timeout: float):
     rows, cache = [], None
     for cells, refl, kind, *more in limits:
         bytecode = more[0] if more else True
-        if kind == "cold":
-            cache = tempfile.mkdtemp(prefix="sbopt-bench-")
-        r = rl.run_rank(cells, refl, cache, 2, timeout, bytecode=bytecode)
+        n_runs = more[1] if len(more) > 1 else 1
+        walls, outcomes = [], set()
+        for _ in range(n_runs):
+            if kind == "cold":
+                cache = tempfile.mkdtemp(prefix="sbopt-bench-")
+            r = rl.run_rank(cells, refl, cache, 2, timeout, bytecode=bytecode)
+            walls.append(r["wall_s"])
+            outcomes.add(tuple(sorted((k, v) for k, v in r.items() if k.startswith("n_"))))
         case = (f"tan(beta) = {rl.ASPECT}, mu = {rl.MU}, lattices <= {cells}x{cells}, paths <= {refl} reflections"
                 + (f" ({r['families']} families)" if "families" in r else ""))
-        ok = "note" not in r
+        ok = "note" not in r and len(outcomes) == 1
         note = r.get("note", "")
         if ok:
             counts = {k[2:]: v for k, v in r.items() if k.startswith("n_")}
             note = (f"best: {r['best']}; outcomes {counts}; peak RSS {r['peak_rss_mb']:.0f} MB; "
-                    "error: best s - s_min (paper), >= 0")
+                    "error: best s - s_min (paper), >= 0"
+                    + (f"; runs {', '.join(f'{w:.2f}' for w in walls)} s, the same outcomes" if n_runs > 1 else ""))
+        elif "note" not in r:
+            note = f"the outcomes differ between the runs: {sorted(outcomes)}"
         method = f"sbopt rank --workers 2 (subprocess), {kind} cache" + (
             "" if bytecode else ", sources compiled by every process (PYTHONDONTWRITEBYTECODE=1)")
+        median = float(np.median(walls))
         rows.append(_row(section="rank", case=case, method=method,
-                         runs=1, median_s=r["wall_s"], min_s=r["wall_s"], s_err=r.get("gap_to_s_min", ""),
+                         runs=n_runs, median_s=median, min_s=min(walls), s_err=r.get("gap_to_s_min", ""),
                          success=ok, note=note, peak_rss_mb=r.get("peak_rss_mb", float("nan"))))
-        print(f"rank {cells}/{refl} {kind}{'' if bytecode else ' (no bytecode)'}: {r['wall_s']:.1f} s", flush=True)
+        print(f"rank {cells}/{refl} {kind}{'' if bytecode else ' (no bytecode)'}: {median:.1f} s"
+              + (f" (median of {n_runs}, least {min(walls):.1f} s)" if n_runs > 1 else ""), flush=True)
     profile = profile_rank(4, 3) if profile_small else None
     return rows, profile
 
