@@ -1,9 +1,11 @@
 """sbopt.graph_hash: the Weisfeiler-Lehman hash behind ``Configuration.canonical_key``.
 
 Independent sources: networkx (its ``weisfeiler_lehman_graph_hash`` on the same labelled graphs, compared
-as partitions: two graphs share sbopt's hash exactly when they share networkx's; and VF2 isomorphism,
-``networkx.is_isomorphic``, on the layouts of the search) and the invariance of a graph hash under
-renumbering of the nodes.
+live as partitions: two graphs share sbopt's hash exactly when they share networkx's; and three keys that
+networkx 3.6.1 gave for the graphs of known layouts, recorded below, which pin sbopt's strings: they are
+stored with the search's outcomes in the on-disk cache, so they must not change while the cache's folder
+name does not), VF2 isomorphism (``networkx.is_isomorphic``) on the layouts of the search, and the
+invariance of a graph hash under renumbering of the nodes.
 """
 
 import subprocess
@@ -89,20 +91,22 @@ def _layouts():
 
 def _vf2_sets(a, b):
     """VF2 with the key's labels: domains by the set of walls they touch, domain pairs by the sorted slope
-    signs of the segments between them."""
-    nm = lambda u, v: set(u["walls"]) == set(v["walls"])  # noqa: E731
+    signs of the segments between them (on copies: the layouts' own graphs are left as they are)."""
+    nm = lambda u, v: set(u["walls_set"]) == set(v["walls_set"])  # noqa: E731
     em = lambda u, v: sorted(e["slope"] for e in u.values()) == sorted(e["slope"] for e in v.values())  # noqa: E731
-    ga, gb = a.graph, b.graph
+    ga, gb = a.graph.copy(), b.graph.copy()
     for g, cfg in ((ga, a), (gb, b)):
         for d in cfg.domains:
-            g.nodes[d.index]["walls"] = tuple(d.walls)
+            g.nodes[d.index]["walls_set"] = tuple(d.walls)
     return nx.is_isomorphic(ga, gb, node_match=nm, edge_match=em)
 
 
 def test_layout_keys_agree_with_vf2():
     """On the layouts of the 4x4 / 3 families (at their starts and at a seeded random point): the
-    unsymmetric keys of two layouts are equal exactly when VF2 finds an isomorphism, and ``is_isomorphic``
-    (which now returns False on different keys before any VF2 search) agrees with VF2 on its own labels."""
+    unsymmetric keys of two layouts are equal exactly when VF2 finds an isomorphism, and
+    ``Configuration.is_isomorphic`` (which returns False on different keys before any VF2 search) agrees
+    with VF2 on is_isomorphic's own labels (wall initials in contact order, as test_configuration's
+    ``_vf2``)."""
     cfgs = _layouts()
     keys = [c.canonical_key(symmetric=False) for c in cfgs]
     by_key = {}
@@ -116,6 +120,10 @@ def test_layout_keys_agree_with_vf2():
                 iso = _vf2_sets(a, b)
                 n_iso += iso
                 assert (ka == kb) == iso, (a.to_json(), b.to_json())
+                own = nx.is_isomorphic(a.graph, b.graph, node_match=lambda u, v: u["walls"] == v["walls"],
+                                       edge_match=lambda u, v: sorted(e["slope"] for e in u.values())
+                                       == sorted(e["slope"] for e in v.values()))
+                assert a.is_isomorphic(b) == own
     assert n_iso > 10 and n_pairs > n_iso
     assert len(set(keys)) == len(_classes(keys))
 
@@ -137,6 +145,30 @@ def test_symmetric_key_is_the_least_over_the_group_of_networkx_hashes():
         return min(keys)
 
     assert _classes([c.canonical_key() for c in cfgs]) == _classes([nx_key(c) for c in cfgs])
+
+
+#: Keys of known layouts in a 1 x 0.6 box, from networkx 3.6.1's ``weisfeiler_lehman_graph_hash`` of the
+#: graph ``Configuration.canonical_key`` describes (node label: the sorted wall names, joined by commas;
+#: edge label: the sorted slope signs between two domains; 4 iterations), computed with networkx on
+#: 2026-12-25: the symmetric key (the least over the box's group) and the unsymmetric one.
+NETWORKX_KEYS = {
+    "x": ([[(0, 0), (1, 0.6)], [(0, 0.6), (1, 0)]],
+          "0ae2ee7f89695a9996d72ee852976254", "0ae2ee7f89695a9996d72ee852976254"),
+    "lambda": ([[(0.0, 0.0), (0.4, 0.6), (1.0, 0.0)]],
+               "2995821fe9b5f6cddb1619eb5e20ee6c", "d71baa7d12a5dc1fdf8eeb07ef932681"),
+    "zigzag": ([[(0.0, 0.0), (0.3, 0.6), (0.7, 0.0), (1.0, 0.6)]],
+               "c7a9be265f8ae7bd10e07ec569f30fc8", "c7a9be265f8ae7bd10e07ec569f30fc8"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(NETWORKX_KEYS))
+def test_keys_are_the_strings_networkx_gave(name):
+    from sbopt.configuration import Configuration
+
+    bands, symmetric, plain = NETWORKX_KEYS[name]
+    cfg = Configuration.from_bands(Box(1.0, 0.6), bands)
+    assert cfg._canonical_key(True, None) == symmetric
+    assert cfg._canonical_key(False, None) == plain
 
 
 def test_bad_input():

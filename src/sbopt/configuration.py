@@ -342,8 +342,10 @@ class Configuration:
         differ are not isomorphic; otherwise networkx searches for an isomorphism (VF2)."""
         if self._labels() == other._labels():
             return True
-        # the key is a function of the same labels, invariant under renumbering: different keys, no isomorphism
-        # (equal keys can still be two layouts, which VF2 then tells apart)
+        # the unsymmetric key hashes labels equivalent to these (a domain's contacts come one per wall in WALLS
+        # order, whose initials differ, so the initials are the sorted set of walls the key uses) and does not
+        # depend on the numbering: different keys, no isomorphism. Equal keys can still be two layouts (a
+        # hash), which VF2 then tells apart: only then is networkx imported
         if self.canonical_key(symmetric=False) != other.canonical_key(symmetric=False):
             return False
         import networkx as nx

@@ -13,9 +13,11 @@ nothing else of networkx (``import networkx`` is about 0.12 s of a 2-3 s ``sbopt
 stored with the search's outcomes in the on-disk cache (:mod:`sbopt.nlp.cache`), whose folder is keyed by
 sbopt's and CasADi's versions, not networkx's: networkx changed its hashes in 3.5 (graphs without labels,
 directed graphs), and keys from two algorithms compared with each other would split one layout into two. The
-algorithm here is part of sbopt's version. The tests compare it with networkx's function (the same strings
-for the layouts of the search, equal keys exactly for isomorphic layouts) and check its invariance under
-relabelling.
+algorithm here is part of sbopt's version. The tests compare it with networkx's function (the same
+partitions of random labelled graphs, and the strings networkx 3.6.1 gave for known layouts; equal keys
+exactly for isomorphic layouts) and check its invariance under relabelling. networkx is still imported where
+a layout's graph is built, and by :meth:`~sbopt.configuration.Configuration.is_isomorphic` when two layouts
+numbered differently have equal keys (VF2 then decides); a search of the paper's families met neither.
 
 Examples
 --------

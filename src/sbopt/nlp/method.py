@@ -9,7 +9,8 @@ For each start ``theta0``:
 3. *NLP*: :class:`FamilyNLP` (compiled once per family, topology and mechanism,
    cached), warm-started from the evaluator's velocities and forces.
 4. *Check*: the configuration is rebuilt at ``theta*``; its graph must still be the
-   family's topology (networkx isomorphism), and the evaluator must agree on ``e``.
+   family's topology (``Configuration.is_isomorphic``: the canonical keys, then VF2), and the evaluator
+   must agree on ``e``.
    A parameter at its bound means a vertex ran into a corner (or two cells merged):
    a degenerate boundary solution, reported with the smaller layout it became.
 
