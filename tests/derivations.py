@@ -44,3 +44,19 @@ def cli_run(capsys, *argv):
         code = exc.code
     cap = capsys.readouterr()
     return code, cap.out, cap.err
+
+
+def vf2(a, b, wall_sets: bool = False) -> bool:
+    """Whether two layouts are isomorphic, by networkx's VF2 search on their graphs (the second method
+    against ``Configuration.is_isomorphic`` and the canonical keys): domains matched by their wall
+    initials in contact order (``is_isomorphic``'s labels) or, ``wall_sets``, by the set of walls they touch
+    (the keys' labels; the initials b, r, t, l are distinct), domain pairs by the sorted slope signs of
+    the segments between them."""
+    import networkx as nx
+
+    if wall_sets:
+        nm = lambda u, v: set(u["walls"]) == set(v["walls"])  # noqa: E731
+    else:
+        nm = lambda u, v: u["walls"] == v["walls"]  # noqa: E731
+    em = lambda u, v: sorted(e["slope"] for e in u.values()) == sorted(e["slope"] for e in v.values())  # noqa: E731
+    return nx.is_isomorphic(a.graph, b.graph, node_match=nm, edge_match=em)

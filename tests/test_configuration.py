@@ -5,6 +5,7 @@ import json
 import networkx as nx
 import pytest
 
+from derivations import vf2
 from layouts import cell, diagonal, lattice, x_pattern
 from sbopt.configuration import Configuration, ConfigurationError
 from sbopt.scene import Box
@@ -114,13 +115,6 @@ def test_bad_json():
         Configuration.from_dict({"bands": []})
 
 
-def _vf2(a, b):
-    """The definition, by networkx's VF2 search (the second method against the identity fast path)."""
-    nm = lambda u, v: u["walls"] == v["walls"]  # noqa: E731
-    em = lambda u, v: sorted(e["slope"] for e in u.values()) == sorted(e["slope"] for e in v.values())  # noqa: E731
-    return nx.is_isomorphic(a.graph, b.graph, node_match=nm, edge_match=em)
-
-
 def test_isomorphism_agrees_with_a_full_search():
     """``is_isomorphic`` tries the identity of domain numbers first: on moved layouts, mirror images
     (numbered differently), other topologies and layouts with swapped labels it must agree with VF2."""
@@ -145,7 +139,7 @@ def test_isomorphism_agrees_with_a_full_search():
     cfgs.append(Configuration.from_bands(box, mirror))
     pairs = [(a, b) for a in cfgs for b in cfgs]
     verdicts = [a.is_isomorphic(b) for a, b in pairs]
-    assert verdicts == [_vf2(a, b) for a, b in pairs]
+    assert verdicts == [vf2(a, b) for a, b in pairs]  # the definition
     assert any(verdicts) and not all(verdicts)
     assert cfgs[0]._labels() == cfgs[1]._labels()  # the fast path is taken for a moved layout ...
     assert cfgs[0]._labels() != cfgs[-1]._labels()  # ... VF2 for its mirror image

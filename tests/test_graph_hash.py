@@ -15,6 +15,7 @@ import networkx as nx
 import numpy as np
 import pytest
 
+from derivations import vf2
 from sbopt.box import GROUP, SLOPE_SIGN, WALL_MAP
 from sbopt.graph_hash import weisfeiler_lehman_hash
 from sbopt.scene import Box
@@ -89,24 +90,11 @@ def _layouts():
     return out
 
 
-def _vf2_sets(a, b):
-    """VF2 with the key's labels: domains by the set of walls they touch, domain pairs by the sorted slope
-    signs of the segments between them (on copies: the layouts' own graphs are left as they are)."""
-    nm = lambda u, v: set(u["walls_set"]) == set(v["walls_set"])  # noqa: E731
-    em = lambda u, v: sorted(e["slope"] for e in u.values()) == sorted(e["slope"] for e in v.values())  # noqa: E731
-    ga, gb = a.graph.copy(), b.graph.copy()
-    for g, cfg in ((ga, a), (gb, b)):
-        for d in cfg.domains:
-            g.nodes[d.index]["walls_set"] = tuple(d.walls)
-    return nx.is_isomorphic(ga, gb, node_match=nm, edge_match=em)
-
-
 def test_layout_keys_agree_with_vf2():
     """On the layouts of the 4x4 / 3 families (at their starts and at a seeded random point): the
     unsymmetric keys of two layouts are equal exactly when VF2 finds an isomorphism, and
     ``Configuration.is_isomorphic`` (which returns False on different keys before any VF2 search) agrees
-    with VF2 on is_isomorphic's own labels (wall initials in contact order, as test_configuration's
-    ``_vf2``)."""
+    with VF2 on is_isomorphic's own labels (wall initials in contact order)."""
     cfgs = _layouts()
     keys = [c.canonical_key(symmetric=False) for c in cfgs]
     by_key = {}
@@ -117,13 +105,10 @@ def test_layout_keys_agree_with_vf2():
         for i, (a, ka) in enumerate(group):
             for b, kb in group[i + 1:]:
                 n_pairs += 1
-                iso = _vf2_sets(a, b)
+                iso = vf2(a, b, wall_sets=True)
                 n_iso += iso
                 assert (ka == kb) == iso, (a.to_json(), b.to_json())
-                own = nx.is_isomorphic(a.graph, b.graph, node_match=lambda u, v: u["walls"] == v["walls"],
-                                       edge_match=lambda u, v: sorted(e["slope"] for e in u.values())
-                                       == sorted(e["slope"] for e in v.values()))
-                assert a.is_isomorphic(b) == own
+                assert a.is_isomorphic(b) == vf2(a, b)
     assert n_iso > 10 and n_pairs > n_iso
     assert len(set(keys)) == len(_classes(keys))
 
