@@ -257,23 +257,24 @@ def rank_rows(limits, profile_small: bool, timeout: float):
     for cells, refl, kind, *more in limits:
         bytecode = more[0] if more else True
         n_runs = more[1] if len(more) > 1 else 1
-        walls, outcomes = [], set()
+        walls, outcomes, failed = [], set(), None
         for _ in range(n_runs):
             if kind == "cold":
                 cache = tempfile.mkdtemp(prefix="sbopt-bench-")
             r = rl.run_rank(cells, refl, cache, 2, timeout, bytecode=bytecode)
             walls.append(r["wall_s"])
             outcomes.add(tuple(sorted((k, v) for k, v in r.items() if k.startswith("n_"))))
+            failed = failed or r.get("note")  # the first failing run's note, whichever run it was
         case = (f"tan(beta) = {rl.ASPECT}, mu = {rl.MU}, lattices <= {cells}x{cells}, paths <= {refl} reflections"
                 + (f" ({r['families']} families)" if "families" in r else ""))
-        ok = "note" not in r and len(outcomes) == 1
-        note = r.get("note", "")
+        ok = failed is None and len(outcomes) == 1
+        note = failed or ""
         if ok:
             counts = {k[2:]: v for k, v in r.items() if k.startswith("n_")}
             note = (f"best: {r['best']}; outcomes {counts}; peak RSS {r['peak_rss_mb']:.0f} MB; "
                     "error: best s - s_min (paper), >= 0"
                     + (f"; runs {', '.join(f'{w:.2f}' for w in walls)} s, the same outcomes" if n_runs > 1 else ""))
-        elif "note" not in r:
+        elif failed is None:
             note = f"the outcomes differ between the runs: {sorted(outcomes)}"
         method = f"sbopt rank --workers 2 (subprocess), {kind} cache" + (
             "" if bytecode else ", sources compiled by every process (PYTHONDONTWRITEBYTECODE=1)")
